@@ -1,0 +1,31 @@
+# Two entry points, each sets itself up from nothing (Python 3.11 + network to PyPI).
+PYTHON ?= python3
+VENV   ?= .venv
+PY      = $(VENV)/bin/python
+STAMP   = $(VENV)/.installed
+
+.PHONY: demo test lint venv urdf clean
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+## make demo: the main job
+demo: $(STAMP)
+	$(PY) tools/validate_model.py
+
+## make test: the test suite (lint first, then pytest)
+test: $(STAMP)
+	$(PY) -m ruff check src tests tools examples
+	$(PY) -m pytest
+
+## make urdf: regenerate the committed URDFs from the xacro sources
+urdf: $(STAMP)
+	$(PY) tools/generate_urdf.py --write-all
+
+clean:
+	rm -rf $(VENV) out .pytest_cache build *.egg-info src/*.egg-info

@@ -1,0 +1,1 @@
+"""control: Jacobian guidance, trajectories, adaptive and baseline torque controllers, simulation."""

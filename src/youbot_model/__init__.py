@@ -1,0 +1,64 @@
+"""youbot_model: the KUKA youBot described for Pinocchio and MuJoCo, and the thesis' math.
+
+Quick start::
+
+    import youbot_model
+    robot = youbot_model.load()                 # 5-joint arm, KUKA numbers, fingers locked
+    q = youbot_model.pose("candle", robot.model)
+
+See :func:`load` for the variants and :mod:`youbot_model.conventions` for the angle conventions.
+"""
+
+from youbot_model.conventions import (
+    ARM_JOINTS,
+    BASE_JOINTS,
+    FINGER_JOINTS,
+    POSES,
+    THESIS_OFFSETS,
+    THESIS_SIGNS,
+    TOOL_FRAME,
+    from_thesis,
+    pose,
+    to_thesis,
+)
+from youbot_model.description import BASES, Variant, generate_urdf, load, load_urdf, urdf_path
+from youbot_model.exceptions import (
+    DescriptionError,
+    NonFiniteError,
+    OptionError,
+    ParameterError,
+    ShapeError,
+    UnknownNameError,
+    YoubotError,
+)
+from youbot_model.params import PARAM_SETS, load_params
+
+__all__ = [
+    "ARM_JOINTS",
+    "BASES",
+    "BASE_JOINTS",
+    "FINGER_JOINTS",
+    "PARAM_SETS",
+    "POSES",
+    "THESIS_OFFSETS",
+    "THESIS_SIGNS",
+    "TOOL_FRAME",
+    "DescriptionError",
+    "NonFiniteError",
+    "OptionError",
+    "ParameterError",
+    "ShapeError",
+    "UnknownNameError",
+    "Variant",
+    "YoubotError",
+    "from_thesis",
+    "generate_urdf",
+    "load",
+    "load_params",
+    "load_urdf",
+    "pose",
+    "to_thesis",
+    "urdf_path",
+]
+
+__version__ = "0.1.0"

@@ -1,0 +1,76 @@
+"""The error hierarchy of the toolkit.
+
+Every error raised for a user's mistake is a :class:`YoubotError`; each subclass carries the
+context a user needs to fix the call (what was given, what was expected, the valid names).
+Most also derive from the built-in exception of the same meaning (``ValueError``,
+``FileNotFoundError``), so ``except ValueError`` in user code keeps working.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+class YoubotError(Exception):
+    """Base class of every error this toolkit raises on purpose."""
+
+
+class UnknownNameError(YoubotError, KeyError, ValueError):
+    """A name (variant, parameter set, frame, joint, scenario, ...) that is not known.
+
+    Attributes:
+        kind: what was being named, e.g. ``"base"`` or ``"frame"``.
+        name: the name that was given.
+        valid: the names that would have been accepted.
+    """
+
+    def __init__(self, kind: str, name: object, valid: Iterable[str]):
+        self.kind = kind
+        self.name = name
+        self.valid = tuple(valid)
+        super().__init__(f"unknown {kind} {name!r}; expected one of: {', '.join(self.valid)}")
+
+    def __str__(self) -> str:  # KeyError would otherwise print the repr of the message
+        return str(self.args[0])
+
+
+class DescriptionError(YoubotError):
+    """A robot description (URDF or xacro file) that is missing, unreadable or malformed.
+
+    Attributes:
+        path: the file concerned.
+    """
+
+    def __init__(self, path: object, problem: str):
+        self.path = str(path)
+        self.problem = problem
+        super().__init__(f"{self.path}: {problem}")
+
+
+class ParameterError(YoubotError, ValueError):
+    """A physically invalid or malformed parameter (negative mass, bad inertia, bad limits ...).
+
+    Attributes:
+        path: the parameter or description file, if any.
+        item: the link or joint concerned, if any.
+        problem: what is wrong.
+    """
+
+    def __init__(self, problem: str, path: object = None, item: str | None = None):
+        self.path = None if path is None else str(path)
+        self.item = item
+        self.problem = problem
+        where = ": ".join(p for p in (self.path, f"'{item}'" if item else None) if p)
+        super().__init__(f"{where}: {problem}" if where else problem)
+
+
+class ShapeError(YoubotError, ValueError):
+    """An array argument of the wrong shape."""
+
+
+class NonFiniteError(YoubotError, ValueError):
+    """An array argument holding NaN or infinity."""
+
+
+class OptionError(YoubotError, ValueError):
+    """An option value outside its valid range (a negative period, a zero bandwidth, ...)."""

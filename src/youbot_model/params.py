@@ -1,0 +1,178 @@
+"""Parameter files: the numbers behind a youBot description, read and checked.
+
+A parameter file (``urdf/params/kuka.yaml``, ``urdf/params/thesis.yaml`` or one of the same
+layout, e.g. written by identification) holds, in SI units: the arm mount, the joints (origin
+``xyz`` [m] / ``rpy`` [rad], ``axis``, ``lower``/``upper`` [rad], ``effort`` [N·m], ``velocity``
+[rad/s], ``damping`` [N·m·s/rad], ``friction`` [N·m]), the links (``mass`` [kg], ``com`` [m] in the
+link frame, ``inertia`` [kg·m²] about the centre of mass as ``[ixx, ixy, ixz, iyy, iyz, izz]``), the
+gripper and the base.  :func:`load_params` refuses a file that is not physically valid.
+"""
+
+from __future__ import annotations
+
+import math
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from youbot_model.exceptions import DescriptionError, ParameterError, UnknownNameError
+
+#: The parameter sets shipped with the package.
+PARAM_SETS: tuple[str, ...] = ("kuka", "thesis")
+
+ARM_JOINT_NAMES = tuple(f"arm_joint_{i}" for i in range(1, 6))
+ARM_LINK_NAMES = tuple(f"arm_link_{i}" for i in range(0, 6))
+FINGER_JOINT_NAMES = ("gripper_finger_joint_l", "gripper_finger_joint_r")
+
+_JOINT_KEYS = ("xyz", "rpy", "axis", "lower", "upper", "effort", "velocity")
+
+
+def urdf_dir() -> Path:
+    """Directory of the xacro sources, parameter files and generated URDFs (installed copy)."""
+    return Path(str(resources.files("youbot_model") / "urdf"))
+
+
+def params_path(params: str | Path) -> Path:
+    """Path of a parameter set: a shipped name (``"kuka"``, ``"thesis"``) or a file path.
+
+    Raises:
+        UnknownNameError: a name that is neither a shipped set nor an existing file.
+    """
+    if isinstance(params, str) and params in PARAM_SETS:
+        return urdf_dir() / "params" / f"{params}.yaml"
+    p = Path(params)
+    if p.suffix in (".yaml", ".yml") and p.is_file():
+        return p.resolve()
+    raise UnknownNameError("params", params, [*PARAM_SETS, "<path to an existing .yaml file>"])
+
+
+def load_params(params: str | Path) -> dict[str, Any]:
+    """Read and validate a parameter set (see the module docstring for the layout).
+
+    Raises:
+        UnknownNameError: unknown set name / missing file.
+        DescriptionError: the file is not valid YAML or lacks a required entry.
+        ParameterError: a value is physically invalid (the message names the file and the item).
+    """
+    path = params_path(params)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise DescriptionError(path, f"not valid YAML: {exc}") from exc
+    if not isinstance(data, dict):
+        raise DescriptionError(path, f"expected a mapping at the top level, got {type(data).__name__}")
+    validate_params(data, path)
+    return data
+
+
+def validate_params(data: dict[str, Any], path: object = "<params>") -> None:
+    """Check the layout and the physics of a parameter mapping; raise on the first problem."""
+    for key in ("arm_mount", "joints", "links", "gripper", "base"):
+        if not isinstance(data.get(key), dict):
+            raise DescriptionError(path, f"missing or malformed section '{key}'")
+    for name in ARM_JOINT_NAMES:
+        _check_joint(data["joints"].get(name), name, path)
+    for name in ARM_LINK_NAMES:
+        _check_body(data["links"].get(name), name, path)
+    _check_body(data["base"], "base_link", path)
+    g = data["gripper"]
+    for key in ("palm", "finger", "finger_joints", "tip_xyz"):
+        if key not in g:
+            raise DescriptionError(path, f"gripper: missing entry '{key}'")
+    for name in FINGER_JOINT_NAMES:
+        _check_joint(g["finger_joints"].get(name), name, path, damping=False)
+    for part in ("palm", "finger"):
+        _positive(g[part].get("mass"), "mass [kg]", path, f"gripper {part}")
+        _vec(g[part].get("size"), 3, "size [m]", path, f"gripper {part}", positive=True)
+    _vec(g["tip_xyz"], 3, "tip_xyz [m]", path, "gripper")
+
+
+def check_inertia(I: np.ndarray, item: str, path: object = None) -> None:
+    """Check a 3x3 rotational inertia [kg·m²]: symmetric, positive definite, triangle inequality.
+
+    Raises:
+        ParameterError: naming ``item`` and ``path``, with the principal moments found.
+    """
+    I = np.asarray(I, dtype=float)
+    if I.shape != (3, 3) or not np.all(np.isfinite(I)):
+        raise ParameterError(f"inertia must be a finite 3x3 matrix, got {I.tolist()}", path, item)
+    if not np.allclose(I, I.T, rtol=0, atol=1e-12 * max(1.0, np.abs(I).max())):
+        raise ParameterError(f"inertia is not symmetric: {I.tolist()}", path, item)
+    ev = np.linalg.eigvalsh(I)
+    if ev[0] <= 0.0:
+        raise ParameterError(
+            f"inertia is not positive definite: principal moments {ev.tolist()} kg*m^2", path, item
+        )
+    tol = 1e-12 * ev[2]
+    if ev[0] + ev[1] < ev[2] - tol:
+        raise ParameterError(
+            "inertia violates the triangle inequality of principal moments "
+            f"({ev[0]:.6g} + {ev[1]:.6g} < {ev[2]:.6g} kg*m^2)",
+            path,
+            item,
+        )
+
+
+def inertia_matrix(six: object) -> np.ndarray:
+    """``[ixx, ixy, ixz, iyy, iyz, izz]`` [kg·m²] -> symmetric 3x3 matrix."""
+    ixx, ixy, ixz, iyy, iyz, izz = (float(v) for v in six)  # type: ignore[union-attr]
+    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+
+def _check_joint(j: object, name: str, path: object, damping: bool = True) -> None:
+    if not isinstance(j, dict):
+        raise DescriptionError(path, f"joint '{name}' is missing or not a mapping")
+    for key in _JOINT_KEYS + (("damping", "friction") if damping else ()):
+        if key not in j:
+            raise DescriptionError(path, f"joint '{name}': missing entry '{key}'")
+    _vec(j["xyz"], 3, "xyz [m]", path, name)
+    _vec(j["rpy"], 3, "rpy [rad]", path, name)
+    axis = _vec(j["axis"], 3, "axis", path, name)
+    if not math.isclose(float(np.linalg.norm(axis)), 1.0, rel_tol=1e-9):
+        raise ParameterError(f"axis must be a unit vector, got {axis.tolist()}", path, name)
+    lo, hi = _num(j["lower"], "lower", path, name), _num(j["upper"], "upper", path, name)
+    if not lo < hi:
+        raise ParameterError(f"lower limit {lo} must be below upper limit {hi}", path, name)
+    _positive(j["effort"], "effort", path, name)
+    _positive(j["velocity"], "velocity", path, name)
+    if damping:
+        for key in ("damping", "friction"):
+            if _num(j[key], key, path, name) < 0.0:
+                raise ParameterError(f"{key} must be >= 0, got {j[key]}", path, name)
+
+
+def _check_body(b: object, name: str, path: object) -> None:
+    if not isinstance(b, dict):
+        raise DescriptionError(path, f"link '{name}' is missing or not a mapping")
+    for key in ("mass", "com", "inertia"):
+        if key not in b:
+            raise DescriptionError(path, f"link '{name}': missing entry '{key}'")
+    _positive(b["mass"], "mass [kg]", path, name)
+    _vec(b["com"], 3, "com [m]", path, name)
+    six = _vec(b["inertia"], 6, "inertia [ixx, ixy, ixz, iyy, iyz, izz] [kg*m^2]", path, name)
+    check_inertia(inertia_matrix(six), name, path)
+
+
+def _num(v: object, what: str, path: object, item: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ParameterError(f"{what} must be a finite number, got {v!r}", path, item)
+    return float(v)
+
+
+def _positive(v: object, what: str, path: object, item: str) -> float:
+    x = _num(v, what, path, item)
+    if x <= 0.0:
+        raise ParameterError(f"{what} must be positive, got {v!r}", path, item)
+    return x
+
+
+def _vec(v: object, n: int, what: str, path: object, item: str, positive: bool = False) -> np.ndarray:
+    if not isinstance(v, (list, tuple)) or len(v) != n:
+        raise ParameterError(f"{what} must be a list of {n} numbers, got {v!r}", path, item)
+    a = np.array([_num(x, what, path, item) for x in v])
+    if positive and np.any(a <= 0):
+        raise ParameterError(f"{what} must be positive, got {v!r}", path, item)
+    return a

@@ -1,0 +1,68 @@
+"""Argument checks shared by every public boundary of the toolkit.
+
+They turn anything array-like into a float64 ``numpy.ndarray`` of the expected shape and refuse
+wrong shapes and non-finite values with an error that names the argument, its unit and what
+was received.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError
+
+
+def as_vector(x: object, n: int, name: str, unit: str = "") -> np.ndarray:
+    """Return ``x`` as a finite float64 vector of length ``n``.
+
+    Args:
+        x: array-like input.
+        n: expected length.
+        name: argument name, for the message.
+        unit: unit of the quantity, for the message (e.g. ``"rad"``).
+
+    Raises:
+        ShapeError: ``x`` is not a vector of length ``n``.
+        NonFiniteError: ``x`` holds NaN or infinity.
+    """
+    try:
+        a = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ShapeError(f"{name}: expected {n} numbers{_u(unit)}, got {x!r}") from exc
+    if a.shape != (n,):
+        raise ShapeError(f"{name}: expected shape ({n},){_u(unit)}, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise NonFiniteError(f"{name}: expected finite values{_u(unit)}, got {np.array2string(a)}")
+    return a
+
+
+def as_matrix(x: object, shape: tuple[int, int], name: str, unit: str = "") -> np.ndarray:
+    """Return ``x`` as a finite float64 matrix of the given shape (see :func:`as_vector`)."""
+    try:
+        a = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ShapeError(f"{name}: expected a {shape} matrix{_u(unit)}, got {x!r}") from exc
+    if a.shape != tuple(shape):
+        raise ShapeError(f"{name}: expected shape {tuple(shape)}{_u(unit)}, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise NonFiniteError(f"{name}: expected finite values{_u(unit)}, got {np.array2string(a)}")
+    return a
+
+
+def as_positive(x: object, name: str, unit: str = "", upper: float | None = None) -> float:
+    """Return ``x`` as a finite float in (0, upper], or raise :class:`OptionError`."""
+    try:
+        v = float(x)  # type: ignore[arg-type]
+    except (TypeError, ValueError) as exc:
+        raise OptionError(f"{name}: expected a positive number{_u(unit)}, got {x!r}") from exc
+    if not math.isfinite(v) or v <= 0.0:
+        raise OptionError(f"{name}: expected a positive finite number{_u(unit)}, got {x!r}")
+    if upper is not None and v > upper:
+        raise OptionError(f"{name}: expected at most {upper}{_u(unit)}, got {x!r}")
+    return v
+
+
+def _u(unit: str) -> str:
+    return f" [{unit}]" if unit else ""
