@@ -21,7 +21,16 @@ from youbot_model.conventions import (
     pose,
     to_thesis,
 )
-from youbot_model.description import BASES, Variant, generate_urdf, load, load_urdf, urdf_path
+from youbot_model.description import (
+    BASES,
+    Variant,
+    example_robots_dir,
+    generate_urdf,
+    load,
+    load_example_robot,
+    load_urdf,
+    urdf_path,
+)
 from youbot_model.exceptions import (
     DescriptionError,
     NonFiniteError,
@@ -51,9 +60,11 @@ __all__ = [
     "UnknownNameError",
     "Variant",
     "YoubotError",
+    "example_robots_dir",
     "from_thesis",
     "generate_urdf",
     "load",
+    "load_example_robot",
     "load_params",
     "load_urdf",
     "pose",

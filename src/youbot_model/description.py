@@ -122,12 +122,16 @@ def urdf_path(base: str = "fixed", params: str | Path = "kuka", gripper: bool = 
     return path
 
 
-def load_urdf(path: str | Path, fixed_joints: tuple[str, ...] = ()) -> pin.RobotWrapper:
+def load_urdf(
+    path: str | Path, fixed_joints: tuple[str, ...] = (), geometry: bool = True
+) -> pin.RobotWrapper:
     """Load any URDF into a ``pinocchio.RobotWrapper`` (model, data, collision and visual models).
 
     Args:
         path: URDF file.
         fixed_joints: joints to lock at zero (removed from the dynamic model).
+        geometry: also build the collision and visual models (needs their meshes); with False
+            they are empty, which is all the dynamics needs.
 
     Raises:
         DescriptionError: the file is missing or not a loadable URDF.
@@ -142,7 +146,11 @@ def load_urdf(path: str | Path, fixed_joints: tuple[str, ...] = ()) -> pin.Robot
     except xml.parsers.expat.ExpatError as exc:
         raise DescriptionError(path, f"malformed XML: {exc}") from exc
     try:
-        robot = pin.RobotWrapper.BuildFromURDF(str(path), [str(path.parent)])
+        if geometry:
+            robot = pin.RobotWrapper.BuildFromURDF(str(path), [str(path.parent)])
+        else:
+            model = pin.buildModelFromUrdf(str(path))
+            robot = pin.RobotWrapper(model, pin.GeometryModel(), pin.GeometryModel())
     except Exception as exc:  # Pinocchio raises ValueError / RuntimeError / std exceptions
         raise DescriptionError(path, f"not a loadable URDF: {exc}") from exc
     _check_model_inertias(robot.model, path)
@@ -185,6 +193,44 @@ def load(
     label = params if isinstance(params, str) and params in PARAM_SETS else str(params)
     robot.variant = Variant(base, label, gripper, bool(fingers and gripper), path)
     return robot
+
+
+#: Serial arms of example-robot-data used to show the thesis' formulas are general:
+#: name -> (path below the robots folder, joints to lock).
+EXAMPLE_ROBOTS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", ()),
+    "panda": ("panda_description/urdf/panda.urdf", ("panda_finger_joint1", "panda_finger_joint2")),
+}
+
+
+def example_robots_dir() -> Path:
+    """The ``robots`` folder of the installed example-robot-data distribution (no network).
+
+    example-robot-data 6.x ships the files but no Python loader; they live under
+    ``cmeel.prefix/share/example-robot-data/robots`` of the distribution.
+
+    Raises:
+        DescriptionError: the distribution is not installed or the folder is missing.
+    """
+    from importlib import metadata
+
+    try:
+        dist = metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError as exc:
+        raise DescriptionError("example-robot-data", "distribution not installed") from exc
+    path = Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
+    if not path.is_dir():
+        raise DescriptionError(path, "example-robot-data robots folder not found")
+    return path
+
+
+def load_example_robot(name: str) -> pin.RobotWrapper:
+    """A serial arm of example-robot-data (``"ur5"``, ``"panda"`` with its fingers locked),
+    dynamics only (no geometry)."""
+    if name not in EXAMPLE_ROBOTS:
+        raise UnknownNameError("example robot", name, sorted(EXAMPLE_ROBOTS))
+    rel, lock = EXAMPLE_ROBOTS[name]
+    return load_urdf(example_robots_dir() / rel, fixed_joints=lock, geometry=False)
 
 
 def _lock_joints(robot: pin.RobotWrapper, names: tuple[str, ...]) -> pin.RobotWrapper:
