@@ -16,7 +16,7 @@ venv: $(STAMP)
 
 ## make demo: the main job
 demo: $(STAMP)
-	$(PY) tools/validate_model.py
+	$(PY) tools/model_info.py
 
 ## make test: the test suite (lint first, then pytest)
 test: $(STAMP)

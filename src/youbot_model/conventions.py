@@ -61,7 +61,7 @@ def from_thesis(theta: object) -> np.ndarray:
 def _arm(x: object, name: str) -> np.ndarray:
     a = np.asarray(x, dtype=np.float64)
     if a.ndim == 0 or a.shape[-1] != 5:
-        raise ShapeError(f"{name}: expected 5 arm angles [rad] on the last axis, got shape {a.shape}")
+        raise ShapeError(f"{name}: expected 5 arm angles [rad] on the last axis, got {a.shape}")
     return a
 
 
@@ -71,13 +71,13 @@ def _arm(x: object, name: str) -> np.ndarray:
 #: * ``candle``: arm straight up, the thesis' kinematic zero.
 #: * ``capture_start``: the object-capture start (thesis ch. 4): effector pointing straight
 #:   down, 4 cm above the ground level of base_link's frame (z = −0.04 m), beside the platform
-#:   (y = 0.25 m) near the arm's foremost reach (x = 0.317 m); the 300 mm line runs from here
-#:   towards −x.
-#: * ``ready``: a well-conditioned pose in front of the robot, tool pointing forward-down, from
-#:   which the thesis' circles start.
+#:   (y = 0.25 m) near the arm's foremost reach (x = 0.317 m), all in base_link's frame, with the
+#:   kuka parameters; the thesis' 300 mm object-capture line runs from here towards −x.  Found by
+#:   least squares on the forward kinematics with θ5 = 0 (tests check the pose it describes).
 POSES: dict[str, np.ndarray] = {
     "folded": np.array([0.011, 0.011, -0.016, 0.023, 0.12]),
     "candle": THESIS_OFFSETS.copy(),
+    "capture_start": np.array([1.9366829019, 2.2998336257, -1.5790465999, 2.7960514170, 2.9234264971]),
 }
 
 
@@ -95,7 +95,7 @@ def pose(name: str, model: pin.Model | None = None) -> np.ndarray:
     if model is None:
         return arm.copy()
     q = pin.neutral(model)
-    for name_j, value in zip(ARM_JOINTS, arm):
+    for name_j, value in zip(ARM_JOINTS, arm, strict=True):
         if not model.existJointName(name_j):
             raise UnknownNameError("joint", name_j, list(model.names)[1:])
         q[model.joints[model.getJointId(name_j)].idx_q] = value
