@@ -20,7 +20,7 @@ demo: $(STAMP)
 
 ## make test: the test suite (lint first, then pytest)
 test: $(STAMP)
-	$(PY) -m ruff check src tests tools examples
+	$(PY) -m ruff check .
 	$(PY) -m pytest
 
 ## make urdf: regenerate the committed URDFs from the xacro sources
