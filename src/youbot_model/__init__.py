@@ -9,6 +9,7 @@ Quick start::
 See :func:`load` for the variants and :mod:`youbot_model.conventions` for the angle conventions.
 """
 
+from youbot_model import dynamics, lagrange, poe, screws
 from youbot_model.conventions import (
     ARM_JOINTS,
     BASE_JOINTS,
@@ -38,6 +39,7 @@ from youbot_model.exceptions import (
     ParameterError,
     ShapeError,
     UnknownNameError,
+    UnsupportedModelError,
     YoubotError,
 )
 from youbot_model.params import PARAM_SETS, load_params
@@ -58,16 +60,21 @@ __all__ = [
     "ParameterError",
     "ShapeError",
     "UnknownNameError",
+    "UnsupportedModelError",
     "Variant",
     "YoubotError",
+    "dynamics",
     "example_robots_dir",
     "from_thesis",
     "generate_urdf",
+    "lagrange",
     "load",
     "load_example_robot",
     "load_params",
     "load_urdf",
+    "poe",
     "pose",
+    "screws",
     "to_thesis",
     "urdf_path",
 ]

@@ -123,7 +123,10 @@ def urdf_path(base: str = "fixed", params: str | Path = "kuka", gripper: bool = 
 
 
 def load_urdf(
-    path: str | Path, fixed_joints: tuple[str, ...] = (), geometry: bool = True
+    path: str | Path,
+    fixed_joints: tuple[str, ...] = (),
+    geometry: bool = True,
+    check_physical: bool = True,
 ) -> pin.RobotWrapper:
     """Load any URDF into a ``pinocchio.RobotWrapper`` (model, data, collision and visual models).
 
@@ -132,6 +135,8 @@ def load_urdf(
         fixed_joints: joints to lock at zero (removed from the dynamic model).
         geometry: also build the collision and visual models (needs their meshes); with False
             they are empty, which is all the dynamics needs.
+        check_physical: refuse a body with a non-positive mass or an invalid inertia (a
+            validation tool that wants to *report* such a body passes False).
 
     Raises:
         DescriptionError: the file is missing or not a loadable URDF.
@@ -153,7 +158,8 @@ def load_urdf(
             robot = pin.RobotWrapper(model, pin.GeometryModel(), pin.GeometryModel())
     except Exception as exc:  # Pinocchio raises ValueError / RuntimeError / std exceptions
         raise DescriptionError(path, f"not a loadable URDF: {exc}") from exc
-    _check_model_inertias(robot.model, path)
+    if check_physical:
+        check_model_inertias(robot.model, path)
     if fixed_joints:
         robot = _lock_joints(robot, fixed_joints)
     return robot
@@ -247,7 +253,12 @@ def _lock_joints(robot: pin.RobotWrapper, names: tuple[str, ...]) -> pin.RobotWr
     return pin.RobotWrapper(reduced, collision, visual)
 
 
-def _check_model_inertias(model: pin.Model, path: Path) -> None:
+def check_model_inertias(model: pin.Model, path: object = None) -> None:
+    """Refuse a body of ``model`` with a non-positive mass or an invalid inertia.
+
+    Raises:
+        ParameterError: naming ``path`` and the joint that carries the body.
+    """
     for jid in range(1, model.njoints):
         inertia = model.inertias[jid]
         name = model.names[jid]

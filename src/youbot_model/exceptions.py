@@ -74,3 +74,17 @@ class NonFiniteError(YoubotError, ValueError):
 
 class OptionError(YoubotError, ValueError):
     """An option value outside its valid range (a negative period, a zero bandwidth, ...)."""
+
+
+class UnsupportedModelError(YoubotError, ValueError):
+    """A Pinocchio model that a product of exponentials of 1-dof joints cannot represent.
+
+    Attributes:
+        problem: what is wrong (e.g. a free-flyer, a continuous joint, a branching tree).
+        joint: the joint concerned, if any.
+    """
+
+    def __init__(self, problem: str, joint: str | None = None):
+        self.problem = problem
+        self.joint = joint
+        super().__init__(f"joint '{joint}': {problem}" if joint else problem)

@@ -1,0 +1,171 @@
+"""The ``youbot`` command: one console script, one subcommand per tool.
+
+``youbot validate`` (= ``tools/validate_model.py``), ``youbot info`` (= ``tools/model_info.py``).
+User errors end with exit status 2 and one line on stderr, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import youbot_model as ym
+from youbot_model import validate as val
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports usage errors in one line with exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+# ------------------------------------------------------------------------------- validate
+
+
+def _validate_targets(args: argparse.Namespace) -> list[tuple[str, object, str, bool]]:
+    """(label, robot, tool frame, is_youbot) for each model to validate."""
+    if args.urdf:
+        robot = ym.load_urdf(args.urdf, fixed_joints=tuple(args.lock), geometry=False,
+                             check_physical=False)  # fmt: skip
+        tool = args.tool or robot.model.frames[len(robot.model.frames) - 1].name
+        return [(str(args.urdf), robot, tool, False)]
+    out = []
+    for base in args.base or list(ym.BASES):
+        for params in args.params or list(ym.PARAM_SETS):
+            out.append((f"base={base} params={params}", ym.load(base, params), args.tool or
+                        ym.TOOL_FRAME, True))  # fmt: skip
+    return out
+
+
+def _check_table(checks: list[val.Check]) -> str:
+    rows = [f"  {'quantity':<56} {'max error':>10} {'tolerance':>9}  result"]
+    for c in checks:
+        rows.append(f"  {c.quantity:<56} {c.max_error:>10.2e} {c.tolerance:>9.1e}  "
+                    f"{'pass' if c.passed else 'FAIL'}")  # fmt: skip
+    return "\n".join(rows)
+
+
+def _gravity_table(fit: val.GravityFit) -> str:
+    basis = ["sin(θ2+θ3+θ4)", "sin(θ2+θ3)", "sin(θ2)"]
+    rows = [
+        "  gravity on the basis of thesis eq. 65, coefficients [N*m] "
+        f"(fit residual {fit.residual:.1e} N*m; |g| on the vertical axes {fit.other_joints:.1e} N*m)",
+        f"  {'joint':<12} {'term':<15} {'model':>9} {'eq. 66':>9} {'diff':>9} {'hardware':>9} {'diff':>9}",
+    ]
+    for k in range(3):
+        for j in range(3 - k):
+            m, e, h = fit.W[k, j], val.THESIS_EQ66_NM[k, j], val.THESIS_HARDWARE_NM[k, j]
+            rows.append(f"  arm_joint_{k + 2:<2} {basis[j]:<15} {m:>9.4f} {e:>9.4f} {m - e:>9.4f} "
+                        f"{h:>9.4f} {m - h:>9.4f}")  # fmt: skip
+    return "\n".join(rows)
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    report, ok = [], True
+    for label, robot, tool, is_youbot in _validate_targets(args):
+        checks = val.validate_model(robot.model, tool, n_states=args.states, seed=args.seed)
+        ok &= all(c.passed for c in checks)
+        print(f"{label}: nq={robot.model.nq}, tool frame {tool}, {args.states} random states")
+        print(_check_table(checks))
+        entry = {"model": label, "tool_frame": tool, "n_states": args.states,
+                 "checks": [{**c._asdict(), "passed": c.passed} for c in checks]}  # fmt: skip
+        if is_youbot and robot.model.existJointName("arm_joint_2"):
+            fit = val.gravity_coefficients(robot.model, seed=args.seed)
+            print(_gravity_table(fit))
+            entry["gravity"] = {
+                "W_model_Nm": fit.W.tolist(), "W_eq66_Nm": val.THESIS_EQ66_NM.tolist(),
+                "W_hardware_Nm": val.THESIS_HARDWARE_NM.tolist(),
+                "fit_residual_Nm": fit.residual, "vertical_axes_max_Nm": fit.other_joints,
+            }
+        print()
+        report.append(entry)
+    print("all checks passed" if ok else "SOME CHECKS FAILED")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"passed": ok, "models": report}, indent=1,
+                                              default=_json_default))  # fmt: skip
+    return 0 if ok else 1
+
+
+def _json_default(x: object) -> object:
+    if isinstance(x, float) and not math.isfinite(x):
+        return str(x)
+    if isinstance(x, np.generic):
+        return x.item()
+    raise TypeError(type(x))
+
+
+def add_validate(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("validate", help="thesis formulas (PoE, Lagrange) vs Pinocchio, per quantity")
+    p.add_argument("--base", action="append", choices=ym.BASES, help="variant(s); default all")
+    p.add_argument("--params", action="append", help="kuka, thesis or a parameter file; default both")
+    p.add_argument("--urdf", help="validate any serial arm given as a URDF instead")
+    p.add_argument("--tool", help="tool frame (default gripper_tip; last frame for --urdf)")
+    p.add_argument("--lock", action="append", default=[], help="joint of --urdf to lock at zero")
+    p.add_argument("--states", type=_positive_int, default=50, help="random states (default 50)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", help="also write the results to this JSON file")
+    p.set_defaults(func=cmd_validate)
+
+
+# ----------------------------------------------------------------------------------- info
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    from youbot_model.info import describe
+
+    for base in args.base or list(ym.BASES):
+        for params in args.params or list(ym.PARAM_SETS):
+            print(describe(base, params), end="\n\n")
+    return 0
+
+
+def add_info(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("info", help="joints, limits, masses and named poses of the model variants")
+    p.add_argument("--base", action="append", choices=ym.BASES)
+    p.add_argument("--params", action="append", help="kuka, thesis or a parameter file")
+    p.set_defaults(func=cmd_info)
+
+
+# ----------------------------------------------------------------------------------- main
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = _Parser(prog="youbot", description="KUKA youBot model, guidance and adaptive control tools")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    add_validate(sub)
+    add_info(sub)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``youbot`` console script; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ym.YoubotError as exc:
+        print(f"youbot {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # e.g. --json into a missing directory
+        print(f"youbot {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def run_tool(command: str) -> None:
+    """``tools/<name>.py`` entry: ``youbot <command> <argv>``, exiting with its status."""
+    sys.exit(main([command, *sys.argv[1:]]))
