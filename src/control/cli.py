@@ -1,6 +1,7 @@
 """The ``youbot`` command: one console script, one subcommand per tool.
 
-``youbot validate`` (= ``tools/validate_model.py``), ``youbot info`` (= ``tools/model_info.py``).
+``youbot validate`` (= ``tools/validate_model.py``), ``youbot info`` (= ``tools/model_info.py``),
+``youbot simulate`` (= ``tools/simulate.py``).
 User errors end with exit status 2 and one line on stderr, never a traceback.
 """
 
@@ -132,6 +133,74 @@ def add_info(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_info)
 
 
+# ------------------------------------------------------------------------------- simulate
+
+#: Purely kinematic scenarios (joints as double integrators, thesis eq. 23).
+KINEMATIC = ("kinematic-circle", "capture-line", "freedoms-pose")
+
+
+def _run_kinematic(args: argparse.Namespace):
+    from control import kinematic
+
+    if args.scenario == "kinematic-circle":
+        return kinematic.kinematic_circle(revolutions=args.revolutions, dt=args.period)
+    if args.scenario == "capture-line":
+        return kinematic.object_capture_line(dt=args.period)
+    return kinematic.freedoms_pose_tracking(dt=args.period)
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from control import scenarios
+
+    out = Path(args.out) if args.out else None
+    if args.scenario in KINEMATIC:
+        res = _run_kinematic(args)
+        metrics = {**res.metrics, "scenario": args.scenario}
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+            np.savez_compressed(out / "log.npz", **res.log)
+            (out / "result.json").write_text(json.dumps(metrics, indent=1, default=_json_default) + "\n")
+        log = None
+    else:
+        res = scenarios.run_scenario(
+            args.scenario, plant=args.plant, controller=args.controller, period=args.period,
+            jitter=args.jitter, duration=args.duration, perturb=args.perturb, seed=args.seed,
+            out=out, params=args.params,
+        )  # fmt: skip
+        metrics, log = res.metrics, res.log
+    _print_metrics(metrics)
+    del log
+    return 0 if metrics.get("stable", True) else 1
+
+
+def _print_metrics(metrics: dict) -> None:
+    keys = [k for k, v in metrics.items() if isinstance(v, (int, float, str, bool))]
+    width = max(len(k) for k in keys)
+    for k in keys:
+        v = metrics[k]
+        text = f"{v:.4g}" if isinstance(v, float) else str(v)
+        print(f"  {k:<{width}}  {text}")
+
+
+def add_simulate(sub: argparse._SubParsersAction) -> None:
+    from control.scenarios import CONTROLLERS, PLANTS, SCENARIOS
+
+    names = [*SCENARIOS, *KINEMATIC]
+    p = sub.add_parser("simulate", help="run a named scenario of the thesis (closed loop or kinematic)")
+    p.add_argument("scenario", choices=names, metavar="SCENARIO", help=", ".join(names))
+    p.add_argument("--plant", choices=PLANTS, default="pinocchio")
+    p.add_argument("--controller", choices=CONTROLLERS, help="default: the scenario's")
+    p.add_argument("--period", type=_positive_float, default=1e-3, help="control period [s]")
+    p.add_argument("--jitter", type=_nonneg_float, default=0.0, help="period jitter half-width [s]")
+    p.add_argument("--duration", type=_positive_float, help="simulated time [s]")
+    p.add_argument("--perturb", type=_nonneg_float, help="controller parameter error fraction")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--params", default="kuka", help="the plant's parameter set (the truth)")
+    p.add_argument("--revolutions", type=_positive_int, default=25, help="kinematic-circle only")
+    p.add_argument("--out", help="directory for log.npz and result.json")
+    p.set_defaults(func=cmd_simulate)
+
+
 # ----------------------------------------------------------------------------------- main
 
 
@@ -145,11 +214,32 @@ def _positive_int(text: str) -> int:
     return v
 
 
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return v
+
+
+def _nonneg_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
+    if not (math.isfinite(v) and v >= 0):
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return v
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = _Parser(prog="youbot", description="KUKA youBot model, guidance and adaptive control tools")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
     add_validate(sub)
     add_info(sub)
+    add_simulate(sub)
     return ap
 
 
