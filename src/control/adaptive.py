@@ -1,0 +1,280 @@
+"""Adaptive torque control from the Slotine–Li regressor (thesis eqs. 43–64, Appendix B).
+
+The law, per control period::
+
+    e = q_d − q,  ė = q̇_d − q̇,  r = Λ e + ė                          (thesis eq. 43)
+    q̇_r = q̇_d + Λ e,  q̈_r = q̈_d + Λ ė
+    τ = Ŵᵀ φ(x) + K_v r                                               (thesis eq. 49)
+      = Y_M π̂_M + Y_C π̂_C + Y_G π̂_G + Y_F θ̂_F + K_v r               (thesis eqs. 61–64)
+    Ŵ ← Ŵ + T Γ (φ rᵀ − κ ‖r‖ Ŵ)                                      (eq. 57 + App. B)
+
+where ``Y_M π = M(q) q̈_r``, ``Y_C π = C(q, q̇) q̇_r`` (Christoffel C), ``Y_G π = g(q)`` are the
+parts of Pinocchio's Slotine–Li regressor (:mod:`youbot_model.dynamics`) — the thesis' inertia,
+Coriolis and gravity subnets with φ the regressor columns — and the friction subnet has the
+thesis' viscous + Coulomb basis (eq. 41) evaluated on the *desired* velocity,
+``Y_F = [diag(q̇_d), diag(tanh(q̇_d / w))]``, the sign smoothed over ``w``: a pure feed-forward.
+On the measured velocity the sign chatters and learns noise; on the reference velocity
+``q̇_r = q̇_d + Λe`` the viscous weight multiplies ``Λe`` and becomes a position gain — on the
+youBot's wrist (M₅₅ ≈ 2e-4 kg·m²) a weight of a few 0.01 N·m·s/rad doubles the stiffness and,
+when the estimate goes negative, destabilises the sampled loop.  The mismatch with the plant's
+``d q̇`` is ``−d ė``, extra damping.
+
+Weight structures (``structure=``):
+
+* ``"shared"`` (default): one physical parameter vector π̂ for the M, C and G subnets
+  (Slotine & Li 1987) plus the friction weights: ``τ = Y π̂ + Y_F θ̂_F + K_v r``, updated with the
+  whole regressor.  10 parameters per body; two regressor calls per step; converges on the
+  physics (the same π explains inertia, Coriolis and gravity).
+* ``"subnets"``: independent weights per subnet, the thesis' four networks (Fig. 2-2), each
+  updated with its own regressor.  Three times the inertial parameters and four regressor calls.
+
+Feedback: ``Λ = λ I`` and ``K_v = k M̂(q)`` shaped by the controller's initial inertia model (see
+:mod:`control.gains`: joint-by-joint gains go unstable in discrete time on the youBot's wrist).
+Adaptation gains ``Γ = γ diag(s²)`` scale with the size ``s`` of each parameter
+(:func:`control.gains.parameter_scales`), capped so that no weight adapts faster than
+``adaptation_time`` on the inertia it acts on (:func:`control.gains.adaptation_gains`: a
+friction weight of the 2e-4 kg·m² wrist would otherwise adapt in 0.1 ms and burst the loop).
+
+Boundedness: the e-modification term ``−κ‖r‖Ŵ`` of Appendix B (thesis: κ = 1e-8) plus a box
+projection of every weight onto ``reference ± projection·s``; torques are saturated at the effort
+limits and the update skips the joints that saturated (no wind-up).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import pinocchio as pin
+
+from control.controller import StepInfo, TorqueController
+from control.gains import GainDesign, adaptation_gains, design_gains, parameter_scales
+from youbot_model import dynamics
+from youbot_model.exceptions import OptionError, ShapeError, UnknownNameError
+
+STRUCTURES = ("shared", "subnets")
+SUBNETS = ("inertia", "coriolis", "gravity", "friction")
+
+
+@dataclass(frozen=True)
+class AdaptiveOptions:
+    """Options of :class:`AdaptiveController` (all SI).
+
+    Attributes:
+        period: nominal control period T [s] for the gain design (the call's dt is used to
+            integrate the update).
+        bandwidth: ω [rad/s] of the joint error dynamics (Λ, K_v from :func:`design_gains`).
+        zeta: damping ratio (≥ 1).
+        structure: ``"shared"`` or ``"subnets"`` (see the module docstring).
+        gamma: adaptation gain of the inertial parameters [1/(N·m·rad)·(unit of s)² ...]:
+            Γ = gamma·diag(s²).
+        gamma_friction: adaptation gain of the friction weights, Γ_F = gamma_friction·diag(s_F²).
+        kappa: e-modification coefficient κ (thesis App. B; dimensionless per ‖r‖ [rad/s]).
+        coulomb_width: w [rad/s] of the smoothed Coulomb sign tanh(q̇_d / w).
+        projection: half-width of the weight box in units of the parameter scale (None: off).
+        adapt: integrate the update (False: the same controller with frozen weights).
+        friction_init: ``"zero"`` (friction unknown) or ``"nominal"`` (the model's damping and
+            Coulomb coefficients).
+        record_subnets: compute the per-subnet torques every step (two more regressor calls
+            for the shared structure).
+        friction_scale: typical size of a viscous [N·m·s/rad] and a Coulomb [N·m] coefficient,
+            scaling Γ_F and the friction box (not the true values, which the controller does
+            not know).
+        adaptation_time: τ_a [s]: no weight may adapt faster than this (Γ capped per parameter
+            by the inertia it acts on, :func:`control.gains.adaptation_gains`).
+    """
+
+    period: float = 1e-3
+    bandwidth: float = 150.0
+    zeta: float = 1.0
+    structure: Literal["shared", "subnets"] = "shared"
+    gamma: float = 200.0
+    gamma_friction: float = 200.0
+    kappa: float = 1e-3
+    coulomb_width: float = 0.01
+    projection: float | None = 2.0
+    adapt: bool = True
+    friction_init: Literal["zero", "nominal"] = "zero"
+    record_subnets: bool = True
+    friction_scale: tuple[float, float] = (1.0, 1.0)
+    adaptation_time: float = 0.01
+
+
+class AdaptiveController(TorqueController):
+    """The thesis' adaptive torque controller on Pinocchio's regressor.
+
+    Args:
+        model: the robot's Pinocchio model (fixed or yaw base; ``nq == nv``).  Its kinematics
+            define the regressor; its inertial parameters are the *nominal* weights.
+        init: initial weights: ``"nominal"`` (``model``'s parameters), ``"zero"``, another
+            ``pinocchio.Model`` of the same robot (e.g. with perturbed parameters), or a
+            parameter vector (10 per body, Pinocchio's order).
+        effort_limit: torque limits [N·m] (default the model's).
+        **options: fields of :class:`AdaptiveOptions`.
+
+    Use::
+
+        ctrl = AdaptiveController(model)                  # gains for a 1 ms loop
+        tau = ctrl.torque(q, dq, q_d, dq_d, ddq_d, 1e-3)  # every period
+    """
+
+    def __init__(self, model: pin.Model, init: object = "nominal", effort_limit: object = None,
+                 **options: object):  # fmt: skip
+        super().__init__(model, effort_limit)
+        unknown = set(options) - set(AdaptiveOptions.__dataclass_fields__)
+        if unknown:
+            raise UnknownNameError("option", sorted(unknown)[0], sorted(AdaptiveOptions.__dataclass_fields__))
+        self.options = opt = AdaptiveOptions(**options)  # type: ignore[arg-type]
+        if opt.structure not in STRUCTURES:
+            raise UnknownNameError("structure", opt.structure, STRUCTURES)
+        if opt.friction_init not in ("zero", "nominal"):
+            raise UnknownNameError("friction_init", opt.friction_init, ("zero", "nominal"))
+        for name in ("gamma", "gamma_friction", "kappa"):
+            v = getattr(opt, name)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v >= 0):
+                raise OptionError(f"{name}: expected a finite number >= 0, got {v!r}")
+        if opt.coulomb_width <= 0 or not np.isfinite(opt.coulomb_width):
+            raise OptionError(f"coulomb_width: expected a positive width [rad/s], got {opt.coulomb_width!r}")
+        self.gains: GainDesign = design_gains(opt.bandwidth, opt.zeta, opt.period)
+        self._gain_model, pi0 = self._initial_parameters(model, init)
+        self._gain_data = self._gain_model.createData()
+        self.pi_reference = dynamics.parameter_vector(self._gain_model)
+        s = parameter_scales(self.pi_reference)
+        friction0 = (np.concatenate([model.damping, model.friction])
+                     if opt.friction_init == "nominal" else np.zeros(2 * self.nv))  # fmt: skip
+        s_f = np.repeat(np.asarray(opt.friction_scale, dtype=np.float64), self.nv)
+        copies = 1 if opt.structure == "shared" else 3
+        self.adaptation = adaptation_gains(self._gain_model, self.pi_reference, opt.gamma,
+                                           opt.gamma_friction, opt.friction_scale, self.gains.kv,
+                                           opt.adaptation_time)  # fmt: skip
+        self._gamma = np.concatenate([np.tile(self.adaptation.inertial, copies), self.adaptation.friction])
+        self._w0 = np.concatenate([np.tile(pi0, copies), friction0])
+        center = np.concatenate([np.tile(self.pi_reference, copies), friction0])
+        half = np.concatenate([np.tile(s, copies), s_f]) * (opt.projection or np.inf)
+        self._lo, self._hi = center - half, center + half
+        self._np = self.pi_reference.size
+        self.weights_vector = self._w0.copy()
+
+    # ---------------------------------------------------------------- set-up
+    def _initial_parameters(self, model: pin.Model, init: object) -> tuple[pin.Model, np.ndarray]:
+        if isinstance(init, str):
+            if init == "nominal":
+                return model, dynamics.parameter_vector(model)
+            if init == "zero":
+                return model, np.zeros(dynamics.n_parameters(model))
+            raise UnknownNameError("init", init, ("nominal", "zero", "<pinocchio.Model>", "<vector>"))
+        if isinstance(init, pin.Model):
+            if init.nv != model.nv or init.njoints != model.njoints:
+                raise ShapeError(f"init model: expected {model.nv} joints, got {init.nv}")
+            return init, dynamics.parameter_vector(init)
+        pi = np.asarray(init, dtype=np.float64)
+        n = dynamics.n_parameters(model)
+        if pi.shape != (n,) or not np.isfinite(pi).all():
+            raise ShapeError(f"init: expected {n} finite parameters (10 per body), got shape {pi.shape}")
+        return model, pi.copy()
+
+    def reset(self) -> None:
+        """Restore the initial weights."""
+        super().reset()
+        self.weights_vector = self._w0.copy()
+
+    # ---------------------------------------------------------------- views
+    @property
+    def weights(self) -> dict[str, np.ndarray]:
+        """Current weights per subnet (copies): inertial parameters of the inertia, Coriolis and
+        gravity subnets (the same vector for the shared structure) and the friction weights
+        ``[d_1..d_n, f_1..f_n]`` [N·m·s/rad, N·m]."""
+        w, p, n = self.weights_vector, self._np, self.nv
+        if self.options.structure == "shared":
+            parts = [w[:p]] * 3
+        else:
+            parts = [w[:p], w[p:2 * p], w[2 * p:3 * p]]
+        out = {name: part.copy() for name, part in zip(SUBNETS[:3], parts, strict=True)}
+        out["friction"] = w[-2 * n:].copy()
+        return out
+
+    @property
+    def friction_weights(self) -> tuple[np.ndarray, np.ndarray]:
+        """Estimated viscous d̂ [N·m·s/rad] and Coulomb f̂ [N·m] coefficients."""
+        f = self.weights_vector[-2 * self.nv:]
+        return f[: self.nv].copy(), f[self.nv:].copy()
+
+    def feedback_matrices(self, q: np.ndarray) -> tuple[float, np.ndarray]:
+        """(λ [1/s], K_v(q) = k M̂(q) [N·m·s/rad]) at configuration ``q``."""
+        M = pin.crba(self._gain_model, self._gain_data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        return self.gains.lam, self.gains.kv * M
+
+    # ---------------------------------------------------------------- the law
+    def torque(self, q, dq, q_d, dq_d, ddq_d, dt) -> np.ndarray:
+        """One control step: the torque [N·m] for the measured (q, q̇) and the desired sample.
+
+        Args:
+            q, dq: measured joint positions [rad] and velocities [rad/s].
+            q_d, dq_d, ddq_d: desired positions [rad], velocities [rad/s], accelerations [rad/s²].
+            dt: time since the previous call [s] (integrates the weight update).
+
+        Returns:
+            (nv,) torque, finite and within the effort limits.
+        """
+        q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)
+        opt = self.options
+        lam, Kv = self.feedback_matrices(q)
+        e, de = q_d - q, dq_d - dq
+        r = lam * e + de
+        dq_r, ddq_r = dq_d + lam * e, ddq_d + lam * de
+        Y_F = np.concatenate([np.diag(dq_d), np.diag(np.tanh(dq_d / opt.coulomb_width))], axis=1)
+        parts = self._regressors(q, dq, dq_r, ddq_r)
+        w, p = self.weights_vector, self._np
+        if opt.structure == "shared":
+            Y = parts["Y"]
+            tau_model = Y @ w[:p]
+        else:
+            tau_model = parts["Y_M"] @ w[:p] + parts["Y_C"] @ w[p:2 * p] + parts["Y_G"] @ w[2 * p:3 * p]
+        tau_f = Y_F @ w[-2 * self.nv:]
+        tau_fb = Kv @ r
+        demand = tau_model + tau_f + tau_fb
+        self._finite_or_raise(demand, (q, "q"), (dq, "dq"), (q_d, "q_d"), (dq_d, "dq_d"),
+                              (ddq_d, "ddq_d"))  # fmt: skip
+        tau, sat = self._saturate(demand)
+        subnets = self._subnet_torques(parts, tau_f, tau_fb)  # with the weights that made tau
+        if opt.adapt:
+            self._update(parts, Y_F, np.where(sat, 0.0, r), float(dt))
+        self.info = StepInfo(e, de, r, tau, demand, sat, subnets)
+        return tau
+
+    def _regressors(self, q, dq, dq_r, ddq_r) -> dict[str, np.ndarray]:
+        model, data = self.model, self.data
+        if self.options.structure == "shared" and not self.options.record_subnets:
+            return {"Y": dynamics.slotine_li_regressor(model, data, q, dq, dq_r, ddq_r)}
+        Y_M, Y_C, Y_G = dynamics.slotine_li_regressor_parts(model, data, q, dq, dq_r, ddq_r)
+        return {"Y": Y_M + Y_C + Y_G, "Y_M": Y_M, "Y_C": Y_C, "Y_G": Y_G}
+
+    def _update(self, parts, Y_F, r, dt) -> None:
+        """Ŵ ← Ŵ + T Γ (φ rᵀ − κ‖r‖Ŵ), then the box projection (thesis eq. 57, App. B)."""
+        if self.options.structure == "shared":
+            grad = np.concatenate([parts["Y"].T @ r, Y_F.T @ r])
+        else:
+            grad = np.concatenate([parts["Y_M"].T @ r, parts["Y_C"].T @ r, parts["Y_G"].T @ r, Y_F.T @ r])
+        w = self.weights_vector
+        w += dt * self._gamma * (grad - self.options.kappa * float(np.linalg.norm(r)) * w)
+        np.clip(w, self._lo, self._hi, out=w)
+
+    def _subnet_torques(self, parts, tau_f, tau_fb) -> dict[str, np.ndarray] | None:
+        if "Y_M" not in parts:
+            return None
+        w, p = self.weights_vector, self._np
+        if self.options.structure == "shared":
+            wm = wc = wg = w[:p]
+        else:
+            wm, wc, wg = w[:p], w[p:2 * p], w[2 * p:3 * p]
+        return {"inertia": parts["Y_M"] @ wm, "coriolis": parts["Y_C"] @ wc, "gravity": parts["Y_G"] @ wg,
+                "friction": tau_f, "feedback": tau_fb}  # fmt: skip
+
+    def lyapunov(self, q: np.ndarray, r: np.ndarray, M: np.ndarray, w_true: np.ndarray) -> float:
+        """Thesis eq. (52): ½ rᵀ M r + ½ W̃ᵀ Γ⁻¹ W̃ (for analysis, with the true weights)."""
+        wt = np.asarray(w_true, dtype=np.float64) - self.weights_vector
+        g = np.where(self._gamma > 0, self._gamma, np.inf)
+        return float(0.5 * r @ M @ r + 0.5 * np.sum(wt * wt / g))
+

@@ -1,0 +1,136 @@
+"""What every torque controller of the toolkit shares: the call, its checks, the saturation.
+
+A controller is called once per control period from any loop (a simulation, a ROS node, a
+real-time thread)::
+
+    tau = ctrl.torque(q, dq, q_d, dq_d, ddq_d, dt)
+
+with the measured joint positions ``q`` [rad] and velocities ``dq`` [rad/s], the desired
+trajectory sample ``q_d`` [rad], ``dq_d`` [rad/s], ``ddq_d`` [rad/s²] and the time ``dt`` [s] since
+the previous call (the control period).  It returns the joint torques [N·m] (N for prismatic
+joints), always finite and within the model's effort limits.  Bad input raises a
+:class:`~youbot_model.exceptions.YoubotError` and never returns a torque.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError
+from youbot_model.validation import as_vector
+
+#: Control periods outside this range [s] are refused as implausible (units mistake).
+PERIOD_RANGE = (1e-5, 0.1)
+
+
+class StepInfo(NamedTuple):
+    """What the last :meth:`TorqueController.torque` call computed (all joint space).
+
+    Attributes:
+        e: position error q_d − q [rad].
+        de: velocity error q̇_d − q̇ [rad/s].
+        r: filtered error Λe + ė [rad/s] (thesis eq. 43; PD controllers: ė + Λe too).
+        tau: the torque returned [N·m], after saturation.
+        tau_demand: the torque before saturation [N·m].
+        saturated: per joint, whether the demand exceeded the effort limit.
+        subnets: per-part torques [N·m] ("inertia", "coriolis", "gravity", "friction",
+            "feedback"), or None where not computed.
+    """
+
+    e: np.ndarray
+    de: np.ndarray
+    r: np.ndarray
+    tau: np.ndarray
+    tau_demand: np.ndarray
+    saturated: np.ndarray
+    subnets: dict[str, np.ndarray] | None
+
+
+class TorqueController:
+    """Base class: input checks, effort saturation, the last step's :class:`StepInfo`.
+
+    Args:
+        model: Pinocchio model of the robot (``nq == nv``: fixed or yaw/planar base).
+        effort_limit: per-joint torque limits [N·m]; default ``model.effortLimit``.
+        saturate: clip the torque at the limits (True, the safe default) or return the demand.
+    """
+
+    def __init__(self, model: pin.Model, effort_limit: object = None, saturate: bool = True):
+        if model.nq != model.nv:
+            raise OptionError(
+                f"controllers need nq == nv (revolute/prismatic joints), got nq={model.nq}, "
+                f"nv={model.nv}"
+            )
+        self.model = model
+        self.data = model.createData()
+        self.nv = model.nv
+        limit = model.effortLimit if effort_limit is None else effort_limit
+        self.effort_limit = as_vector(limit, self.nv, "effort_limit", "N·m")
+        if np.any(self.effort_limit <= 0):
+            raise OptionError(f"effort_limit: expected positive limits, got {self.effort_limit}")
+        self.saturate = bool(saturate)
+        self.info: StepInfo | None = None
+
+    # ------------------------------------------------------------------ checks
+    def _inputs(self, q, dq, q_d, dq_d, ddq_d, dt) -> tuple[np.ndarray, ...]:
+        """The five vectors as float64 arrays of shape (nv,), all finite, and a plausible dt.
+
+        Finiteness costs one sum per vector: a NaN or infinity anywhere makes the total
+        non-finite (a non-finite joint angle does not always reach Pinocchio's outputs, so the
+        inputs themselves are checked).
+        """
+        n = self.nv
+        out = []
+        total = 0.0
+        for x, name in ((q, "q"), (dq, "dq"), (q_d, "q_d"), (dq_d, "dq_d"), (ddq_d, "ddq_d")):
+            a = np.asarray(x, dtype=np.float64)
+            if a.shape != (n,):
+                raise ShapeError(f"{name}: expected shape ({n},), got shape {a.shape}")
+            out.append(a)
+            total += float(a.sum())
+        if not math.isfinite(total):  # (a sum of finite values may overflow: then nothing raises)
+            for name, a in zip(("q", "dq", "q_d", "dq_d", "ddq_d"), out, strict=True):
+                if not np.isfinite(a).all():
+                    raise NonFiniteError(f"{name}: expected finite values, got {np.array2string(a)}")
+        check_period(dt)
+        return tuple(out)
+
+    def _finite_or_raise(self, tau: np.ndarray, *arrays: tuple[np.ndarray, str]) -> None:
+        """A NaN or infinity in any input reaches the torque; name the culprit."""
+        if np.isfinite(tau).all():
+            return
+        for a, name in arrays:
+            if not np.isfinite(a).all():
+                raise NonFiniteError(f"{name}: expected finite values, got {np.array2string(a)}")
+        raise NonFiniteError(f"the torque demand is not finite ({np.array2string(tau)}) for finite "
+                             "inputs: the controller's model or weights are corrupt")  # fmt: skip
+
+    def _saturate(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        lim = self.effort_limit
+        sat = np.abs(tau) > lim
+        if self.saturate and sat.any():
+            return np.clip(tau, -lim, lim), sat
+        return tau, sat
+
+    def reset(self) -> None:
+        """Forget the last step (adaptive controllers also restore their initial weights)."""
+        self.info = None
+
+    def torque(self, q, dq, q_d, dq_d, ddq_d, dt) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+def check_period(dt: object) -> float:
+    """``dt`` as a float in :data:`PERIOD_RANGE` [s], or :class:`OptionError`."""
+    try:
+        T = float(dt)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise OptionError(f"dt: expected a control period in seconds, got {dt!r}") from None
+    lo, hi = PERIOD_RANGE
+    if not (math.isfinite(T) and lo <= T <= hi):
+        raise OptionError(f"dt: expected a control period in [{lo:g}, {hi:g}] s, got {dt!r}")
+    return T
