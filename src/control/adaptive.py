@@ -92,7 +92,7 @@ class AdaptiveOptions:
     gamma: float = 200.0
     gamma_friction: float = 200.0
     kappa: float = 1e-3
-    coulomb_width: float = 0.01
+    coulomb_width: float = 0.005
     projection: float | None = 2.0
     adapt: bool = True
     friction_init: Literal["zero", "nominal"] = "zero"
