@@ -42,9 +42,12 @@ def test_adaptation_beats_frozen_weights_on_frantic():
     assert adaptive["final_joint_error_rad"] * 10 < frozen["final_joint_error_rad"]
 
 
-def test_nominal_weights_track_the_small_circle_closely():
-    m = scenarios.run_scenario("circle20", duration=4.0, progress=False).metrics
-    assert m["final_joint_error_rad"] < 1e-3 and m["final_position_error_m"] < 1e-4
+@pytest.mark.parametrize("plant", ["pinocchio", "mujoco"])
+def test_nominal_weights_track_the_small_circle_closely(plant):
+    """circle20, weights at their ideal values (thesis Fig. 4-4): after two revolutions the
+    joint error is ~1e-5 rad (the acceptance run, 15 s, ends below 1e-5 rad)."""
+    m = scenarios.run_scenario("circle20", plant=plant, duration=10.0, progress=False).metrics
+    assert m["final_joint_error_rad"] < 3e-5 and m["final_position_error_m"] < 3e-6, m
 
 
 def test_lyapunov_function_follows_eq_58_without_friction_and_e_modification():

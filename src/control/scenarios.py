@@ -39,9 +39,10 @@ from control.trajectories import Circle, Excitation, JointSample, Line
 from youbot_model.exceptions import OptionError, UnknownNameError
 from youbot_model.perturb import perturbed_model
 
-#: Width [rad/s] of the Pinocchio plant's smoothed Coulomb sign (control.plants default): a
-#: controller "with nominal weights" knows the plant's friction law exactly.
-NOMINAL_COULOMB_WIDTH = 1e-3
+#: The plants' Coulomb laws as a controller "with nominal weights" knows them: the Pinocchio
+#: plant smooths the sign as tanh(q̇ / 1e-3 rad/s) (control.plants default); MuJoCo's friction
+#: loss is a constraint (true stiction), a sign that a width of 1e-4 rad/s approximates.
+NOMINAL_COULOMB_WIDTH = {"pinocchio": 1e-3, "mujoco": 1e-4}
 
 CONTROLLERS = ("adaptive", "adaptive-frozen", "pd-gravity", "computed-torque", "gravity")
 PLANTS = ("pinocchio", "mujoco")
@@ -218,7 +219,8 @@ SCENARIOS: dict[str, Scenario] = {
 
 
 def make_controller(kind: str, model: pin.Model, believed: pin.Model, period: float,
-                    nominal: bool, bandwidth: float = 150.0, **options: Any):  # fmt: skip
+                    nominal: bool, bandwidth: float = 150.0, plant: str = "pinocchio",
+                    **options: Any):  # fmt: skip
     """A controller by name (see :data:`CONTROLLERS`).
 
     Args:
@@ -226,15 +228,17 @@ def make_controller(kind: str, model: pin.Model, believed: pin.Model, period: fl
         model: the robot's model (kinematics, nominal parameters).
         believed: the model whose parameters the controller starts from / uses.
         period: control period [s] for the gain design.
-        nominal: the controller knows the model exactly (also its friction).
+        nominal: the controller knows the model exactly (also its friction, with the Coulomb
+            law of ``plant``: :data:`NOMINAL_COULOMB_WIDTH`).
         bandwidth: ω [rad/s].
+        plant: the plant kind the nominal controller knows.
         **options: passed to :class:`AdaptiveController`.
     """
     if kind in ("adaptive", "adaptive-frozen"):
         opts = dict(period=period, bandwidth=bandwidth, adapt=kind == "adaptive",
                     friction_init="nominal" if nominal else "zero")  # fmt: skip
-        if nominal:  # the ideal model includes the plant's friction law, tanh(q̇ / 1 mm/s)
-            opts["coulomb_width"] = NOMINAL_COULOMB_WIDTH
+        if nominal:  # the ideal model includes the plant's friction law
+            opts["coulomb_width"] = NOMINAL_COULOMB_WIDTH[plant]
         opts.update(options)
         return AdaptiveController(model, init=believed, **opts)
     if kind == "pd-gravity":
@@ -295,7 +299,7 @@ def run_scenario(
     robot = ym.load(sc.base, params)
     setup = sc.build(robot)
     believed = perturbed_model(robot.model, p, seed) if p > 0 else robot.model
-    ctrl = make_controller(kind, robot.model, believed, period, p == 0.0, sc.bandwidth,
+    ctrl = make_controller(kind, robot.model, believed, period, p == 0.0, sc.bandwidth, plant,
                            **(controller_options or {}))  # fmt: skip
     guidance = None
     if setup.cartesian:

@@ -88,3 +88,38 @@ class UnsupportedModelError(YoubotError, ValueError):
         self.problem = problem
         self.joint = joint
         super().__init__(f"joint '{joint}': {problem}" if joint else problem)
+
+
+class LogError(YoubotError, ValueError):
+    """A simulation log (``log.npz`` or an in-memory log) that is missing a field, truncated or
+    inconsistent.
+
+    Attributes:
+        path: the log file, if any.
+        field: the field concerned (e.g. ``"q"``), if any.
+        problem: what is wrong.
+    """
+
+    def __init__(self, problem: str, path: object = None, field: str | None = None):
+        self.path = None if path is None else str(path)
+        self.field = field
+        self.problem = problem
+        where = ": ".join(p for p in (self.path, f"field '{field}'" if field else None) if p)
+        super().__init__(f"{where}: {problem}" if where else problem)
+
+
+class PortInUseError(YoubotError, OSError):
+    """A TCP port that a server was asked to listen on is already taken.
+
+    Attributes:
+        host: the address, e.g. ``"127.0.0.1"``.
+        port: the port number.
+    """
+
+    def __init__(self, host: str, port: int, hint: str = ""):
+        self.host = host
+        self.port = port
+        super().__init__(f"port {port} on {host} is already in use{'; ' + hint if hint else ''}")
+
+    def __str__(self) -> str:  # OSError would otherwise format (errno, strerror)
+        return str(self.args[0])
