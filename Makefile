@@ -14,9 +14,9 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
-## make demo: the main job
+## make demo: the main job: circle90 under adaptive control -> out/demo/ (table, plots, playback.html)
 demo: $(STAMP)
-	$(PY) tools/model_info.py
+	$(PY) tools/demo.py --out out/demo
 
 ## make test: the test suite (lint first, then pytest)
 test: $(STAMP)

@@ -42,6 +42,7 @@ limits and the update skips the joints that saturated (no wind-up).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -54,6 +55,7 @@ from youbot_model import dynamics
 from youbot_model.exceptions import OptionError, ShapeError, UnknownNameError
 
 STRUCTURES = ("shared", "subnets")
+_isfinite = math.isfinite
 SUBNETS = ("inertia", "coriolis", "gravity", "friction")
 
 
@@ -70,7 +72,10 @@ class AdaptiveOptions:
         gamma: adaptation gain of the inertial parameters [1/(N·m·rad)·(unit of s)² ...]:
             Γ = gamma·diag(s²).
         gamma_friction: adaptation gain of the friction weights, Γ_F = gamma_friction·diag(s_F²).
-        kappa: e-modification coefficient κ (thesis App. B; dimensionless per ‖r‖ [rad/s]).
+        kappa: e-modification coefficient κ (thesis App. B: "typ k=1e-08", the default).  The
+            term pulls every weight towards zero, the unidentifiable ones too (e.g. the mass of
+            link 1, which turns about a vertical axis), so a large κ makes the estimate drift
+            where the torque does not see it; boundedness comes from the projection.
         coulomb_width: w [rad/s] of the smoothed Coulomb sign tanh(q̇_d / w).
         projection: half-width of the weight box in units of the parameter scale (None: off).
         adapt: integrate the update (False: the same controller with frozen weights).
@@ -91,7 +96,7 @@ class AdaptiveOptions:
     structure: Literal["shared", "subnets"] = "shared"
     gamma: float = 200.0
     gamma_friction: float = 200.0
-    kappa: float = 1e-3
+    kappa: float = 1e-8
     coulomb_width: float = 0.005
     projection: float | None = 2.0
     adapt: bool = True
@@ -155,6 +160,7 @@ class AdaptiveController(TorqueController):
         self._lo, self._hi = center - half, center + half
         self._np = self.pi_reference.size
         self.weights_vector = self._w0.copy()
+        self._hot_path_setup()
 
     # ---------------------------------------------------------------- set-up
     def _initial_parameters(self, model: pin.Model, init: object) -> tuple[pin.Model, np.ndarray]:
@@ -173,6 +179,33 @@ class AdaptiveController(TorqueController):
         if pi.shape != (n,) or not np.isfinite(pi).all():
             raise ShapeError(f"init: expected {n} finite parameters (10 per body), got shape {pi.shape}")
         return model, pi.copy()
+
+    def _hot_path_setup(self) -> None:
+        """Buffers and constants of :meth:`torque` (no per-step allocation beyond its results).
+
+        ``Y_F`` is preallocated and only its two diagonals are written each step; the update
+        works in one preallocated vector.  ``pinocchio.crba`` of the Python bindings returns the
+        full symmetric M (checked here once, at a generic configuration; otherwise
+        :meth:`feedback_matrices` symmetrises every step).
+        """
+        n, opt = self.nv, self.options
+        self._Y_F = np.zeros((n, 2 * n))
+        flat = self._Y_F.reshape(-1)  # a view: Y_F is C-contiguous
+        self._Y_F_viscous = flat[0 :: 2 * n + 1]  # Y_F[i, i]
+        self._Y_F_coulomb = flat[n :: 2 * n + 1]  # Y_F[i, n + i]
+        self._sign_buf = np.empty(n)
+        self._grad = np.empty(self.weights_vector.size)
+        self._step_buf = np.empty(self.weights_vector.size)
+        self._dt_gamma: tuple[float, np.ndarray] = (math.nan, self._gamma)
+        self._project = opt.projection is not None
+        self._lam, self._kv = float(self.gains.lam), float(self.gains.kv)
+        self._width = float(opt.coulomb_width)
+        self._shared = opt.structure == "shared"
+        self._fast = self._shared and not opt.record_subnets
+        self._adapt, self._kappa = bool(opt.adapt), float(opt.kappa)
+        q = pin.neutral(self._gain_model) + 0.3 * np.sin(np.arange(1.0, self.nv + 1.0))
+        M = pin.crba(self._gain_model, self._gain_data, q)
+        self._crba_full = bool(np.array_equal(M, M.T))
 
     def reset(self) -> None:
         """Restore the initial weights."""
@@ -219,57 +252,83 @@ class AdaptiveController(TorqueController):
             (nv,) torque, finite and within the effort limits.
         """
         q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)
-        opt = self.options
-        lam, Kv = self.feedback_matrices(q)
-        e, de = q_d - q, dq_d - dq
-        r = lam * e + de
-        dq_r, ddq_r = dq_d + lam * e, ddq_d + lam * de
-        Y_F = np.concatenate([np.diag(dq_d), np.diag(np.tanh(dq_d / opt.coulomb_width))], axis=1)
-        parts = self._regressors(q, dq, dq_r, ddq_r)
+        lam = self._lam
+        Kv = pin.crba(self._gain_model, self._gain_data, q)  # a fresh copy: scaled in place
+        if not self._crba_full:
+            Kv = np.triu(Kv) + np.triu(Kv, 1).T
+        Kv *= self._kv
+        e = q_d - q
+        de = dq_d - dq
+        le = lam * e
+        r = le + de
+        dq_r = dq_d + le
+        ddq_r = lam * de
+        ddq_r += ddq_d
+        Y_F, sb = self._Y_F, self._sign_buf
+        self._Y_F_viscous[:] = dq_d
+        np.divide(dq_d, self._width, out=sb)
+        np.tanh(sb, out=sb)
+        self._Y_F_coulomb[:] = sb
         w, p = self.weights_vector, self._np
-        if opt.structure == "shared":
-            Y = parts["Y"]
-            tau_model = Y @ w[:p]
+        if self._fast:  # shared weights, no subnet torques: the two-call regressor
+            Ys: tuple[np.ndarray, ...] = (dynamics._slotine_li(self.model, self.data, q, dq, dq_r, ddq_r),)
+            tau_model = Ys[0] @ w[:p]
+            parts = None
         else:
-            tau_model = parts["Y_M"] @ w[:p] + parts["Y_C"] @ w[p:2 * p] + parts["Y_G"] @ w[2 * p:3 * p]
+            parts = dynamics._slotine_li_parts(self.model, self.data, q, dq, dq_r, ddq_r)
+            if self._shared:
+                Y_M, Y_C, Y_G = parts
+                Ys = (Y_M + Y_C + Y_G,)
+                tau_model = Ys[0] @ w[:p]
+            else:
+                Ys = parts
+                tau_model = parts[0] @ w[:p] + parts[1] @ w[p:2 * p] + parts[2] @ w[2 * p:3 * p]
         tau_f = Y_F @ w[-2 * self.nv:]
         tau_fb = Kv @ r
-        demand = tau_model + tau_f + tau_fb
-        self._finite_or_raise(demand, (q, "q"), (dq, "dq"), (q_d, "q_d"), (dq_d, "dq_d"),
-                              (ddq_d, "ddq_d"))  # fmt: skip
+        demand = tau_model + tau_f
+        demand += tau_fb
+        if not _isfinite(sum(demand.tolist())):
+            self._finite_or_raise(demand, (q, "q"), (dq, "dq"), (q_d, "q_d"), (dq_d, "dq_d"),
+                                  (ddq_d, "ddq_d"))  # fmt: skip
         tau, sat = self._saturate(demand)
-        subnets = self._subnet_torques(parts, tau_f, tau_fb)  # with the weights that made tau
-        if opt.adapt:
-            self._update(parts, Y_F, np.where(sat, 0.0, r), float(dt))
+        # the subnet torques with the weights that made tau (before the update)
+        subnets = None if parts is None else self._subnet_torques(parts, tau_f, tau_fb)
+        if self._adapt:
+            self._update(Ys, Y_F, np.where(sat, 0.0, r) if self._any_saturated else r, dt)
         self.info = StepInfo(e, de, r, tau, demand, sat, subnets)
         return tau
 
-    def _regressors(self, q, dq, dq_r, ddq_r) -> dict[str, np.ndarray]:
-        model, data = self.model, self.data
-        if self.options.structure == "shared" and not self.options.record_subnets:
-            return {"Y": dynamics.slotine_li_regressor(model, data, q, dq, dq_r, ddq_r)}
-        Y_M, Y_C, Y_G = dynamics.slotine_li_regressor_parts(model, data, q, dq, dq_r, ddq_r)
-        return {"Y": Y_M + Y_C + Y_G, "Y_M": Y_M, "Y_C": Y_C, "Y_G": Y_G}
+    def _update(self, Ys, Y_F, r, dt) -> None:
+        """Ŵ ← Ŵ + T Γ (φ rᵀ − κ‖r‖Ŵ), then the box projection (thesis eq. 57, App. B).
 
-    def _update(self, parts, Y_F, r, dt) -> None:
-        """Ŵ ← Ŵ + T Γ (φ rᵀ − κ‖r‖Ŵ), then the box projection (thesis eq. 57, App. B)."""
-        if self.options.structure == "shared":
-            grad = np.concatenate([parts["Y"].T @ r, Y_F.T @ r])
-        else:
-            grad = np.concatenate([parts["Y_M"].T @ r, parts["Y_C"].T @ r, parts["Y_G"].T @ r, Y_F.T @ r])
-        w = self.weights_vector
-        w += dt * self._gamma * (grad - self.options.kappa * float(np.linalg.norm(r)) * w)
-        np.clip(w, self._lo, self._hi, out=w)
+        ``Ys``: the regressor of each inertial weight block (one for ``"shared"``, Y_M, Y_C,
+        Y_G for ``"subnets"``).  In place, in preallocated vectors: each ``φ rᵀ`` is written
+        into its slice of one gradient vector, ``T Γ`` is cached for the period,
+        ``‖r‖ = √(r·r)`` (what ``numpy.linalg.norm`` computes)."""
+        grad, buf, p, w = self._grad, self._step_buf, self._np, self.weights_vector
+        for i, Y in enumerate(Ys):
+            np.matmul(Y.T, r, out=grad[i * p:(i + 1) * p])
+        np.matmul(Y_F.T, r, out=grad[-2 * self.nv:])
+        dt_last, dt_gamma = self._dt_gamma
+        if dt != dt_last:
+            dt_gamma = float(dt) * self._gamma
+            self._dt_gamma = (dt, dt_gamma)
+        np.multiply(w, self._kappa * math.sqrt(r.dot(r)), out=buf)
+        np.subtract(grad, buf, out=buf)
+        buf *= dt_gamma
+        w += buf
+        if self._project:  # np.clip(w, lo, hi) without its Python-level wrapper
+            np.maximum(w, self._lo, out=w)
+            np.minimum(w, self._hi, out=w)
 
-    def _subnet_torques(self, parts, tau_f, tau_fb) -> dict[str, np.ndarray] | None:
-        if "Y_M" not in parts:
-            return None
+    def _subnet_torques(self, parts, tau_f, tau_fb) -> dict[str, np.ndarray]:
+        Y_M, Y_C, Y_G = parts
         w, p = self.weights_vector, self._np
-        if self.options.structure == "shared":
+        if self._shared:
             wm = wc = wg = w[:p]
         else:
             wm, wc, wg = w[:p], w[p:2 * p], w[2 * p:3 * p]
-        return {"inertia": parts["Y_M"] @ wm, "coriolis": parts["Y_C"] @ wc, "gravity": parts["Y_G"] @ wg,
+        return {"inertia": Y_M @ wm, "coriolis": Y_C @ wc, "gravity": Y_G @ wg,
                 "friction": tau_f, "feedback": tau_fb}  # fmt: skip
 
     def lyapunov(self, q: np.ndarray, r: np.ndarray, M: np.ndarray, w_true: np.ndarray) -> float:

@@ -39,8 +39,10 @@ included: reference sampling, logging, metrics).
 
 Timing: every quantity is called ``--repeat`` times (default 5000; 1000 for the slow
 reference), each call timed alone with ``time.perf_counter``, after a warm-up, with the garbage
-collector disabled; the states cycle through 1000 precomputed ones near ``capture_start``
-(consistent Cartesian samples: the tool's own pose moved by ~1 mm).  Medians and p99 are
+collector disabled; the states cycle through 1000 precomputed ones near the circles' start pose
+(:data:`control.scenarios.CIRCLE_START_DEG`, away from singularities)
+(consistent Cartesian samples: the tool's own pose moved by 20 µm, a tracking error of
+~1e-4 rad, no torque saturates).  Medians and p99 are
 printed per call in µs, with the spread; a timing is flagged *noisy* when ``p99 > 3 × median``
 or the interquartile range exceeds half the median (a shared, loaded machine: see the load
 average printed before and after).  ``--quick`` runs a few iterations and a 0.1 s simulation,
@@ -73,6 +75,7 @@ import pinocchio as pin
 import youbot_model as ym
 from control.adaptive import AdaptiveController
 from control.guidance import JacobianGuidance
+from control.scenarios import CIRCLE_START_DEG
 from control.trajectories import CartesianSample
 from youbot_model import dynamics, lagrange, poe, screws
 from youbot_model.perturb import perturbed_model
@@ -87,22 +90,28 @@ NOISY_IQR = 0.5
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _TOOL = "gripper_tip"
-_N_STATES = 1000
 _PERIOD = 1e-3
 _NAMES = ("q", "dq", "q_d", "dq_d", "ddq_d")
+#: Distance [m] of the sample from the tool: a tracking error of ~1e-4 rad, which the
+#: 150 rad/s loop turns into torques inside the limits (as in a converged run).
+_OFFSET = 2e-5
 
 
 # ------------------------------------------------------------------------------ timing
 
 
 def time_calls(fn: Callable[[int], object], n: int, warmup: int,
-               setup: Callable[[int], object] | None = None) -> dict[str, float]:  # fmt: skip
+               setup: Callable[[int], object] | None = None,
+               clock: Callable[[], float] = time.perf_counter) -> dict[str, float]:  # fmt: skip
     """Time ``fn(i)`` for ``i = 0 .. n-1`` one call at a time (``setup(i)`` untimed, before).
+
+    ``clock``: ``time.perf_counter`` (wall time: what a control loop sees, preemption by other
+    processes included) or ``time.thread_time`` (this thread's CPU time: the code's own cost).
 
     Returns:
         ``{"median_us", "p99_us", "p25_us", "p75_us", "min_us", "max_us", "n"}`` [µs].
     """
-    pc = time.perf_counter
+    pc = clock
     for i in range(warmup):
         if setup is not None:
             setup(i)
@@ -132,6 +141,16 @@ def time_calls(fn: Callable[[int], object], n: int, warmup: int,
             "min_us": float(us.min()), "max_us": float(us.max()), "n": int(n)}  # fmt: skip
 
 
+def _time_both(fn: Callable[[int], object], n: int, warmup: int,
+               setup: Callable[[int], object] | None = None) -> dict[str, float]:  # fmt: skip
+    """:func:`time_calls` in wall time, then again in thread CPU time (``cpu_median_us``,
+    ``cpu_p99_us``: the spread of the code itself, without the preemption by other jobs)."""
+    out = time_calls(fn, n, warmup, setup)
+    cpu = time_calls(fn, n, warmup, setup, clock=time.thread_time)
+    out["cpu_median_us"], out["cpu_p99_us"] = cpu["median_us"], cpu["p99_us"]
+    return out
+
+
 def _noisy(s: dict[str, float]) -> bool:
     med = s["median_us"]
     return s["p99_us"] > NOISY_P99 * med or (s["p75_us"] - s["p25_us"]) > NOISY_IQR * med
@@ -143,8 +162,9 @@ def _noisy(s: dict[str, float]) -> bool:
 class _Case:
     """Model, controllers, guidance, plants and a cycle of states for one model variant."""
 
-    def __init__(self, base: str, with_mujoco: bool):
+    def __init__(self, base: str, with_mujoco: bool, n_states: int = 1000):
         self.base = base
+        self.N = N = n_states
         self.robot = robot = ym.load(base)
         self.model = m = robot.model
         self.data = m.createData()
@@ -154,22 +174,26 @@ class _Case:
         self.ctrl = AdaptiveController(m, init=believed, record_subnets=False)
         self.ctrl_sub = AdaptiveController(m, init=believed, record_subnets=True)
         self.guidance = JacobianGuidance(m, _TOOL, base="arm" if base != "planar" else "freedoms")
-        q_c = ym.pose("capture_start", m)
-        k = np.arange(_N_STATES)[:, None]
+        q_c = pin.neutral(m)  # the circles' start: tool forward and down, away from singularities
+        q_c[[m.joints[m.getJointId(name)].idx_q for name in ym.ARM_JOINTS]] = ym.from_thesis(
+            np.radians(CIRCLE_START_DEG))
+        k = np.arange(N)[:, None]
         j = np.arange(m.nv)[None, :]
-        self.q = q_c + 0.05 * np.sin(2 * np.pi * k / _N_STATES * (1 + j))
-        self.dq = 0.2 * np.cos(2 * np.pi * k / _N_STATES * (1 + j) + j)
+        self.q = q_c + 0.05 * np.sin(2 * np.pi * k / N * (1 + j))
+        self.dq = 0.2 * np.cos(2 * np.pi * k / N * (1 + j) + j)
         self.samples = []
         d = self.data
-        for i in range(_N_STATES):
-            q, dq = self.q[i], self.dq[i]
-            pin.forwardKinematics(m, d, q, dq, np.zeros(m.nv))
-            pin.computeJointJacobians(m, d)
-            T = pin.updateFramePlacement(m, d, self.fid)
+        for i in range(N):
+            q = self.q[i]
+            pin.computeJointJacobians(m, d, q)
             J = pin.getFrameJacobian(m, d, self.fid, _LWA)
+            # the velocity the least squares reproduce (redundant models: no null-space motion)
+            self.dq[i] = dq = np.linalg.pinv(J) @ (J @ self.dq[i])
+            pin.forwardKinematics(m, d, q, dq, np.zeros(m.nv))
+            T = pin.updateFramePlacement(m, d, self.fid)
             tw = J @ dq
-            ph = 2 * np.pi * i / _N_STATES
-            p = T.translation + 1e-3 * np.array([math.cos(ph), math.sin(ph), 0.0])
+            ph = 2 * np.pi * i / N
+            p = T.translation + _OFFSET * np.array([math.cos(ph), math.sin(ph), 0.0])
             self.samples.append(CartesianSample(p, T.rotation.copy(), tw[:3].copy(), tw[3:].copy(),
                                                 np.zeros(3), np.zeros(3)))  # fmt: skip
         self.q_list = list(self.q)
@@ -194,7 +218,7 @@ def _fast(case: _Case, n: int, warmup: int) -> dict[str, dict[str, float]]:
     m, d, fid = case.model, case.data, case.fid
     qs, dqs, ss = case.q_list, case.dq_list, case.samples
     g, ctrl, ctrl_sub = case.guidance, case.ctrl, case.ctrl_sub
-    N = _N_STATES
+    N = case.N
     zero = np.zeros(m.nv)
     out: dict[str, dict[str, float]] = {}
 
@@ -203,9 +227,9 @@ def _fast(case: _Case, n: int, warmup: int) -> dict[str, dict[str, float]]:
         res = g.update(q, dq, ss[i % N])
         c.torque(q, dq, q + res.e_q, res.dq_d, res.ddq_d, _PERIOD)
 
-    out["control_step"] = time_calls(step, n, warmup)
-    out["control_step_subnets"] = time_calls(lambda i: step(i, ctrl_sub), n, warmup)
-    out["guidance"] = time_calls(lambda i: g.update(qs[i % N], dqs[i % N], ss[i % N]), n, warmup)
+    out["control_step"] = _time_both(step, n, warmup)
+    out["control_step_subnets"] = _time_both(lambda i: step(i, ctrl_sub), n, warmup)
+    out["guidance"] = _time_both(lambda i: g.update(qs[i % N], dqs[i % N], ss[i % N]), n, warmup)
     targets = case.targets
 
     def torque(i: int) -> None:
@@ -213,14 +237,14 @@ def _fast(case: _Case, n: int, warmup: int) -> dict[str, dict[str, float]]:
         qd, dqd, ddqd = targets[k]
         ctrl.torque(qs[k], dqs[k], qd, dqd, ddqd, _PERIOD)
 
-    out["torque"] = time_calls(torque, n, warmup)
+    out["torque"] = _time_both(torque, n, warmup)
 
     def regressor(i: int) -> None:
         k = i % N
         _, dqd, ddqd = targets[k]
         dynamics.slotine_li_regressor(m, d, qs[k], dqs[k], dqd, ddqd)
 
-    out["regressor"] = time_calls(regressor, n, warmup)
+    out["regressor"] = _time_both(regressor, n, warmup)
 
     def kinematics(i: int) -> None:
         k = i % N
@@ -230,24 +254,29 @@ def _fast(case: _Case, n: int, warmup: int) -> dict[str, dict[str, float]]:
         pin.getFrameJacobian(m, d, fid, _LWA)
         pin.getFrameClassicalAcceleration(m, d, fid, _LWA)
 
-    out["kinematics"] = time_calls(kinematics, n, warmup)
+    out["kinematics"] = _time_both(kinematics, n, warmup)
     for kind, plant in case.plants.items():
         out[f"plant_step_{kind}"] = _time_plant(case, plant, n, warmup)
     return out
 
 
+def _hold_torque(m: pin.Model, d: pin.Data, q: np.ndarray, dq: np.ndarray, q_t: np.ndarray) -> np.ndarray:
+    """g + M (ω² (q_t − q) − 2ω q̇), ω = 20 rad/s: keeps the plants near the cycle of states."""
+    return pin.computeGeneralizedGravity(m, d, q) + pin.crba(m, d, q) @ (400.0 * (q_t - q) - 40.0 * dq)
+
+
 def _time_plant(case: _Case, plant: Any, n: int, warmup: int) -> dict[str, float]:
-    """One 1 ms step under a PD + gravity torque towards the cycle of states (torque untimed)."""
+    """One 1 ms step under an inertia-shaped PD + gravity torque towards the cycle of states
+    (the torque is computed untimed, before each step)."""
     m, d = case.model, case.model.createData()
-    qs, N = case.q, _N_STATES
+    qs, N = case.q, case.N
     plant.reset(qs[0])
     tau = [np.zeros(m.nv)]
 
     def setup(i: int) -> None:
-        q, dq = plant.q, plant.dq
-        tau[0] = pin.computeGeneralizedGravity(m, d, q) + 20.0 * (qs[i % N] - q) - 2.0 * dq
+        tau[0] = _hold_torque(m, d, plant.q, plant.dq, qs[i % N])
 
-    return time_calls(lambda i: plant.step(tau[0], _PERIOD), n, warmup, setup)
+    return _time_both(lambda i: plant.step(tau[0], _PERIOD), n, warmup, setup)
 
 
 # ------------------------------------------------------------------------------ the reference
@@ -352,7 +381,7 @@ def _reference_plant_step(pm: poe.PoEModel, state: list[np.ndarray], tau: np.nda
 
 def _reference(case: _Case, n: int, warmup: int) -> tuple[dict[str, dict[str, float]], dict[str, float]]:
     pm, m, d = case.pm, case.model, case.data
-    qs, dqs, ss, N = case.q_list, case.dq_list, case.samples, _N_STATES
+    qs, dqs, ss, N = case.q_list, case.dq_list, case.samples, case.N
     ctrl = AdaptiveController(m, init=perturbed_model(m, 0.5, 0), record_subnets=False)
     ref = _ReferenceStep(case, ctrl, pm)
     out: dict[str, dict[str, float]] = {}
@@ -371,8 +400,7 @@ def _reference(case: _Case, n: int, warmup: int) -> tuple[dict[str, dict[str, fl
     width = case.plants["pinocchio"].coulomb_width
 
     def setup(i: int) -> None:
-        q, dq = state[0], state[1]
-        tau[0] = pin.computeGeneralizedGravity(m, d, q) + 20.0 * (qs[i % N] - q) - 2.0 * dq
+        tau[0] = _hold_torque(m, d, state[0], state[1], qs[i % N])
 
     out["plant_step"] = time_calls(lambda i: _reference_plant_step(pm, state, tau[0], _PERIOD, width), n,
                                    warmup, setup)  # fmt: skip
@@ -386,7 +414,7 @@ def _agreement(case: _Case, ref: _ReferenceStep) -> dict[str, float]:
     ref = _ReferenceStep(case, ctrl, pm)
     ref.limit = ctrl.effort_limit
     worst = {"torque": 0.0, "guidance": 0.0, "kinematics": 0.0}
-    for k in range(0, _N_STATES, 97):
+    for k in range(0, case.N, max(1, case.N // 10)):
         q, dq, s = case.q[k], case.dq[k], case.samples[k]
         gr = case.guidance.update(q, dq, s)
         e_q, dq_d, ddq_d = ref.guidance(q, dq, s)
@@ -406,10 +434,11 @@ def _agreement(case: _Case, ref: _ReferenceStep) -> dict[str, float]:
 # ------------------------------------------------------------------------------ closed loop
 
 
-def _sim(plant: str, duration: float) -> dict[str, float]:
+def _sim(plant: str, duration: float, **controller_options: Any) -> dict[str, float]:
     from control.scenarios import run_scenario
 
-    res = run_scenario("frantic", plant=plant, duration=duration, progress=False)
+    res = run_scenario("frantic", plant=plant, duration=duration, progress=False,
+                       controller_options=controller_options or None)  # fmt: skip
     mt = res.metrics
     steps = round(mt["duration_s"] / _PERIOD)
     return {"realtime_factor": float(mt["realtime_factor"]), "wall_time_s": float(mt["wall_time_s"]),
@@ -426,7 +455,7 @@ def _profile(case: _Case, top: int, sim_duration: float) -> str:
     import io
     import pstats
 
-    qs, dqs, ss, N = case.q_list, case.dq_list, case.samples, _N_STATES
+    qs, dqs, ss, N = case.q_list, case.dq_list, case.samples, case.N
     g, ctrl = case.guidance, case.ctrl
     text = io.StringIO()
     pr = cProfile.Profile()
@@ -490,6 +519,28 @@ def _load() -> list[float] | None:
         return None
 
 
+def _cpu_times() -> list[int] | None:
+    """The aggregate ``cpu`` line of /proc/stat (user nice system idle iowait irq softirq steal)."""
+    try:
+        with open("/proc/stat") as f:
+            return [int(x) for x in f.readline().split()[1:9]]
+    except (OSError, ValueError):  # pragma: no cover - not Linux
+        return None
+
+
+def _busy_and_steal(t0: list[int] | None, t1: list[int] | None) -> dict[str, float] | None:
+    """Share of the machine's CPU time that was busy (any process) and stolen by the hypervisor
+    between two :func:`_cpu_times` readings (a loaded or oversubscribed machine times slowly)."""
+    if not t0 or not t1:
+        return None
+    d = [b - a for a, b in zip(t0, t1, strict=True)]
+    total = sum(d)
+    if total <= 0:
+        return None
+    idle = d[3] + d[4]
+    return {"busy": round((total - idle) / total, 3), "steal": round(d[7] / total, 3)}
+
+
 # ------------------------------------------------------------------------------ run + report
 
 
@@ -522,12 +573,13 @@ def run(quick: bool = False, repeat: int | None = None, sim_duration: float | No
     except ImportError:
         with_mj = False
     info = machine()
+    cpu0 = _cpu_times()
     results: dict[str, Any] = {"machine": info, "quick": bool(quick), "repeat": n, "repeat_reference": n_ref,
                                "warmup": warmup, "models": {}}  # fmt: skip
     results["timer_overhead_us"] = time_calls(lambda i: None, 2000 if not quick else 50, 10)["median_us"]
     for base in bases:
         say(f"timing base={base} ...")
-        case = _Case(base, with_mj)
+        case = _Case(base, with_mj, 64 if quick else 1000)
         fast = _fast(case, n, warmup)
         ref, agree = _reference(case, n_ref, max(2, warmup // 10))
         results["models"][base] = {"nv": case.nv, "fast": fast, "reference": ref, "agreement": agree}
@@ -537,8 +589,11 @@ def run(quick: bool = False, repeat: int | None = None, sim_duration: float | No
     for plant in ("pinocchio", "mujoco") if with_mj else ("pinocchio",):
         say(f"closed loop frantic, {plant} plant, {dur:g} s ...")
         sims[plant] = _sim(plant, dur)
+    say(f"closed loop frantic, pinocchio plant, subnet torques not recorded, {dur:g} s ...")
+    sims["pinocchio_no_subnets"] = _sim("pinocchio", dur, record_subnets=False)
     results["simulation"] = {"scenario": "frantic", "period_s": _PERIOD, "duration_s": dur, **sims}
     results["machine"]["load_average_after"] = _load()
+    results["machine"]["cpu_share_during_run"] = _busy_and_steal(cpu0, _cpu_times())
     results.update(_headline(results))
     return results
 
@@ -566,6 +621,11 @@ def _headline(res: dict[str, Any]) -> dict[str, Any]:
     sim = res["simulation"]
     out["sim_realtime_factor"] = sim["pinocchio"]["realtime_factor"]
     out["sim_realtime_factor_mujoco"] = sim["mujoco"]["realtime_factor"] if "mujoco" in sim else None
+    out["sim_realtime_factor_no_subnets"] = sim["pinocchio_no_subnets"]["realtime_factor"]
+    f = res["models"].get("fixed", {}).get("fast", {})
+    if "control_step" in f:
+        out["control_step_cpu_us_median"] = f["control_step"]["cpu_median_us"]
+        out["control_step_cpu_us_p99"] = f["control_step"]["cpu_p99_us"]
     return out
 
 
@@ -575,18 +635,21 @@ def report(res: dict[str, Any]) -> str:
     v = mi["versions"]
     lines = [
         f"machine: {mi['cpu']}, {mi['cores']} cores ({mi['usable_cores']} usable), {mi['platform']}",
-        f"load average (1, 5, 15 min): before {mi['load_average']}, after {mi.get('load_average_after')}",
+        f"load average (1, 5, 15 min): before {mi['load_average']}, after {mi.get('load_average_after')}; "
+        f"CPU time of the machine during the run: {_share(mi.get('cpu_share_during_run'))}",
         "versions: " + ", ".join(f"{k} {val}" for k, val in v.items()),
         f"per call: {res['repeat']} calls (reference {res['repeat_reference']}), warm-up {res['warmup']}, "
-        f"gc off; timer overhead {res['timer_overhead_us']:.2f} us (not subtracted)"
+        f"gc off; timer overhead {res['timer_overhead_us']:.2f} us (not subtracted); CPU = this thread's "
+        "CPU time per call (time.thread_time, ~0.5 us overhead): the cost without preemption"
         + ("   [--quick: NOT a measurement]" if res["quick"] else ""),
     ]
     noisy = []
     for base, r in res["models"].items():
         f, ref = r["fast"], r["reference"]
         lines.append("")
-        lines.append(f"base={base} ({r['nv']} joints)            median [us]   p99 [us]   "
-                     "numpy thesis formulas: median [us]   ratio")  # fmt: skip
+        head = f"base={base} ({r['nv']} joints)"
+        lines.append(f"{head:<54}    wall time [us]      CPU [us]    numpy thesis formulas")
+        lines.append(f"{'':<54} median      p99  median   p99   median [us]   ratio")
         for key, label, rkey in QUANTITIES:
             if key not in f:
                 continue
@@ -594,12 +657,13 @@ def report(res: dict[str, Any]) -> str:
             flag = "  (noisy)" if _noisy(s) else ""
             if flag:
                 noisy.append(f"{base}/{key}")
-            row = f"  {label:<52} {s['median_us']:9.1f} {s['p99_us']:10.1f}"
+            row = (f"  {label:<52} {s['median_us']:8.1f} {s['p99_us']:8.1f} {s['cpu_median_us']:7.1f} "
+                   f"{s['cpu_p99_us']:5.0f}")  # fmt: skip
             if rkey is not None:
                 rs = ref[rkey]
                 if _noisy(rs):
                     noisy.append(f"{base}/reference {rkey}")
-                row += f"   {rs['median_us']:12.1f} {rs['median_us'] / s['median_us']:14.1f}x"
+                row += f"   {rs['median_us']:10.1f} {rs['median_us'] / s['median_us']:7.1f}x"
             lines.append(row + flag)
         a = r["agreement"]
         lines.append(f"  fast vs reference (max relative difference): guidance {a['guidance']:.1e}, "
@@ -607,10 +671,12 @@ def report(res: dict[str, Any]) -> str:
     sim = res["simulation"]
     lines.append("")
     lines.append(f"closed loop: frantic at {sim['period_s'] * 1e3:g} ms, {sim['duration_s']:g} s simulated")
-    for plant in ("pinocchio", "mujoco"):
+    labels = {"pinocchio": "Pinocchio plant", "mujoco": "MuJoCo plant",
+              "pinocchio_no_subnets": "Pinocchio plant, record_subnets=False"}  # fmt: skip
+    for plant, label in labels.items():
         if plant in sim:
             s = sim[plant]
-            lines.append(f"  {plant:<10} {s['realtime_factor']:7.1f}x real time  ({s['us_per_period']:.1f} "
+            lines.append(f"  {label:<38} {s['realtime_factor']:6.1f}x real time  ({s['us_per_period']:.1f} "
                          f"us per period, stable={s['stable']}, final error "
                          f"{s['final_joint_error_rad']:.1e} rad)")  # fmt: skip
     if noisy:
@@ -622,6 +688,12 @@ def report(res: dict[str, Any]) -> str:
         lines.append("")
         lines.append(res["profile"])
     return "\n".join(lines)
+
+
+def _share(x: dict[str, float] | None) -> str:
+    if not x:
+        return "unknown"
+    return f"{100 * x['busy']:.0f} % busy, {100 * x['steal']:.0f} % stolen by the hypervisor"
 
 
 def main(argv: list[str] | None = None) -> int:

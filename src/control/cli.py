@@ -1,7 +1,8 @@
 """The ``youbot`` command: one console script, one subcommand per tool.
 
 ``youbot validate`` (= ``tools/validate_model.py``), ``youbot info`` (= ``tools/model_info.py``),
-``youbot simulate`` (= ``tools/simulate.py``).
+``youbot simulate`` (= ``tools/simulate.py``), ``youbot play`` (= ``tools/playback.py``),
+``youbot plot`` (= ``tools/plots.py``), ``youbot demo`` (= ``tools/demo.py``, ``make demo``).
 User errors end with exit status 2 and one line on stderr, never a traceback.
 """
 
@@ -170,7 +171,26 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         metrics, log = res.metrics, res.log
     _print_metrics(metrics)
     del log
+    if args.html or args.plots:
+        _artefacts(type(res)(res.log, metrics), args)
     return 0 if metrics.get("stable", True) else 1
+
+
+def _artefacts(result: object, args: argparse.Namespace) -> None:
+    """--plots DIR and --html FILE of ``simulate``, from the run's log and metrics."""
+    from control.logs import load_log
+
+    log = load_log(result)
+    if args.plots:
+        from control.plots import plot_log
+
+        files = plot_log(log, args.plots)
+        print(f"  plots: {len(files)} files in {args.plots}")
+    if args.html:
+        from control.viz import write_html
+
+        info = write_html(log, args.html)
+        print(f"  playback: {args.html} ({info.describe()})")
 
 
 def _print_metrics(metrics: dict) -> None:
@@ -198,7 +218,80 @@ def add_simulate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--params", default="kuka", help="the plant's parameter set (the truth)")
     p.add_argument("--revolutions", type=_positive_int, default=25, help="kinematic-circle only")
     p.add_argument("--out", help="directory for log.npz and result.json")
+    p.add_argument("--html", help="also write the meshcat playback as this self-contained HTML file")
+    p.add_argument("--plots", metavar="DIR", help="also write the plots (PNG) into this directory")
     p.set_defaults(func=cmd_simulate)
+
+
+# ------------------------------------------------------------------------------ play, plot
+
+
+def cmd_play(args: argparse.Namespace) -> int:
+    from control import viz
+    from control.logs import load_log
+
+    log = load_log(args.log)
+    opts = {"speed": args.speed, "start": args.start, "stop": args.stop, "fps": args.fps,
+            "repetitions": args.repeat}  # fmt: skip
+    if args.html:
+        info = viz.write_html(log, args.html, **opts)
+        print(f"wrote {args.html}: {info.describe()}; open it in a browser (no server, no network needed)")
+        return 0
+    return viz.serve(log, port=args.port, zmq_url=args.zmq_url, **opts)
+
+
+def add_play(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("play", help="replay a simulation log in meshcat (live server or --html file)")
+    p.add_argument("log", metavar="LOG", help="log.npz, or the folder holding it")
+    p.add_argument("--html", metavar="FILE", help="write one self-contained HTML file instead of serving")
+    p.add_argument("--speed", type=_positive_float, default=1.0, help="playback speed (1 = real time)")
+    p.add_argument("--start", type=float, help="start of the time window [s] (default: the log's start)")
+    p.add_argument("--stop", type=float, help="end of the time window [s] (default: the log's end)")
+    p.add_argument("--fps", type=_positive_float, default=30.0, help="animation frame rate (default 30)")
+    p.add_argument("--repeat", type=_positive_int, default=1, help="play the animation N times (default 1)")
+    p.add_argument("--port", type=_port, help="web port of the new server (default: first free from 7000)")
+    p.add_argument("--zmq-url", help="draw into a running meshcat server instead, e.g. tcp://127.0.0.1:6000")
+    p.set_defaults(func=cmd_play)
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from control.plots import FIGURES, plot_log
+
+    files = plot_log(args.log, args.out, formats=args.format or ["png"], figures=args.figure or FIGURES)
+    for f in files:
+        print(f)
+    return 0
+
+
+def add_plot(sub: argparse._SubParsersAction) -> None:
+    from control.plots import FIGURES, FORMATS
+
+    p = sub.add_parser("plot", help="thesis-style figures of a simulation log (PNG, SVG)")
+    p.add_argument("log", metavar="LOG", help="log.npz, or the folder holding it")
+    p.add_argument("--out", required=True, metavar="DIR", help="directory for the figures")
+    p.add_argument("--format", action="append", choices=FORMATS, help="png (default), svg or pdf; repeatable")
+    p.add_argument("--figure", action="append", choices=FIGURES, metavar="NAME",
+                   help=f"only this figure (repeatable): {', '.join(FIGURES)}")  # fmt: skip
+    p.set_defaults(func=cmd_plot)
+
+
+# ----------------------------------------------------------------------------------- demo
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from control.demo import run_demo
+
+    return run_demo(args.out, plant=args.plant, duration=args.duration)
+
+
+def add_demo(sub: argparse._SubParsersAction) -> None:
+    from control.scenarios import PLANTS
+
+    p = sub.add_parser("demo", help="the main demo: circle90 under adaptive control, plots and playback")
+    p.add_argument("--out", default="out/demo", help="output directory (default out/demo)")
+    p.add_argument("--plant", choices=PLANTS, default="pinocchio")
+    p.add_argument("--duration", type=_positive_float, help="simulated time [s] (default 15)")
+    p.set_defaults(func=cmd_demo)
 
 
 # ----------------------------------------------------------------------------------- main
@@ -211,6 +304,16 @@ def _positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
     if v <= 0:
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return v
+
+
+def _port(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a port number 1..65535, got {text!r}") from None
+    if not 0 < v < 65536:
+        raise argparse.ArgumentTypeError(f"expected a port number 1..65535, got {text!r}")
     return v
 
 
@@ -240,6 +343,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_validate(sub)
     add_info(sub)
     add_simulate(sub)
+    add_play(sub)
+    add_plot(sub)
+    add_demo(sub)
     return ap
 
 

@@ -15,6 +15,7 @@ joints), always finite and within the model's effort limits.  Bad input raises a
 from __future__ import annotations
 
 import math
+import operator
 from typing import NamedTuple
 
 import numpy as np
@@ -25,6 +26,11 @@ from youbot_model.validation import as_vector
 
 #: Control periods outside this range [s] are refused as implausible (units mistake).
 PERIOD_RANGE = (1e-5, 0.1)
+
+_F64 = np.dtype(np.float64)  # numpy's float64 descriptor is a singleton: `is` is exact
+_NDARRAY = np.ndarray
+_isfinite = math.isfinite
+_gt = operator.gt
 
 
 class StepInfo(NamedTuple):
@@ -74,6 +80,8 @@ class TorqueController:
             raise OptionError(f"effort_limit: expected positive limits, got {self.effort_limit}")
         self.saturate = bool(saturate)
         self.info: StepInfo | None = None
+        self._shape = (self.nv,)
+        self._any_saturated = False  # set by _saturate
 
     # ------------------------------------------------------------------ checks
     def _inputs(self, q, dq, q_d, dq_d, ddq_d, dt) -> tuple[np.ndarray, ...]:
@@ -83,6 +91,14 @@ class TorqueController:
         non-finite (a non-finite joint angle does not always reach Pinocchio's outputs, so the
         inputs themselves are checked).
         """
+        shape = self._shape
+        if (type(q) is type(dq) is type(q_d) is type(dq_d) is type(ddq_d) is _NDARRAY
+                and q.shape == dq.shape == q_d.shape == dq_d.shape == ddq_d.shape == shape
+                and q.dtype is _F64 and dq.dtype is _F64 and q_d.dtype is _F64 and dq_d.dtype is _F64
+                and ddq_d.dtype is _F64 and type(dt) is float and PERIOD_RANGE[0] <= dt <= PERIOD_RANGE[1]
+                and _isfinite(sum(q.tolist()) + sum(dq.tolist()) + sum(q_d.tolist()) + sum(dq_d.tolist())
+                              + sum(ddq_d.tolist()))):  # fmt: skip
+            return q, dq, q_d, dq_d, ddq_d  # the loop's case: one Python sum, no numpy call
         n = self.nv
         out = []
         total = 0.0
@@ -101,7 +117,7 @@ class TorqueController:
 
     def _finite_or_raise(self, tau: np.ndarray, *arrays: tuple[np.ndarray, str]) -> None:
         """A NaN or infinity in any input reaches the torque; name the culprit."""
-        if np.isfinite(tau).all():
+        if _isfinite(sum(tau.tolist())) or np.isfinite(tau).all():
             return
         for a, name in arrays:
             if not np.isfinite(a).all():
@@ -110,10 +126,16 @@ class TorqueController:
                              "inputs: the controller's model or weights are corrupt")  # fmt: skip
 
     def _saturate(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(the torque clipped at the limits, which joints exceeded them); ``tau`` itself when
+        none did (tested on Python floats: one pass, no numpy call in that common case)."""
+        if not any(map(_gt, map(abs, tau.tolist()), self.effort_limit.tolist())):
+            self._any_saturated = False
+            return tau, np.zeros(self.nv, dtype=bool)
+        self._any_saturated = True
         lim = self.effort_limit
         sat = np.abs(tau) > lim
-        if self.saturate and sat.any():
-            return np.clip(tau, -lim, lim), sat
+        if self.saturate:  # np.clip(tau, -lim, lim) without its Python-level wrapper
+            return np.minimum(np.maximum(tau, -lim), lim), sat
         return tau, sat
 
     def reset(self) -> None:

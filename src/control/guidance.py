@@ -152,6 +152,10 @@ PLANAR_BASE = ("base_x", "base_y", "base_yaw")
 ORIENTATION_TOL = 1e-6
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_F64 = np.dtype(np.float64)  # numpy's float64 descriptor is a singleton: `is` is exact
+_NDARRAY = np.ndarray
+_isfinite = math.isfinite
+_dsyev, _dposv = lapack.dsyev, lapack.dposv
 
 
 class GuidanceStatus(enum.IntFlag):
@@ -175,6 +179,8 @@ class GuidanceStatus(enum.IntFlag):
 
 
 _STATUS = tuple(GuidanceStatus(i) for i in range(32))  # avoids building flags in the loop
+# the flags as plain ints for the loop (IntFlag arithmetic costs ~1 µs per operation)
+_NEAR_SINGULAR, _JOINT_LIMIT, _UNREACHABLE = 1, 2, 4
 
 
 class UnreachableWarning(UserWarning):
@@ -495,9 +501,10 @@ def _sample_fields(s: object, finite: bool = False, full: bool = False) -> tuple
         raise ShapeError(f"sample: expected a CartesianSample (p, R, v, w, a, dw), got {s!r}")
     if not full:
         p, R, v, w, a, dw = fields
-        ok = (type(p) is type(R) is type(v) is type(w) is type(a) is type(dw) is np.ndarray
+        ok = (type(p) is type(R) is type(v) is type(w) is type(a) is type(dw) is _NDARRAY
               and p.shape == v.shape == w.shape == a.shape == dw.shape == (3,) and R.shape == (3, 3)
-              and p.dtype == R.dtype == v.dtype == w.dtype == a.dtype == dw.dtype == np.float64)  # fmt: skip
+              and p.dtype is _F64 and R.dtype is _F64 and v.dtype is _F64 and w.dtype is _F64
+              and a.dtype is _F64 and dw.dtype is _F64)  # fmt: skip
         if ok:
             total = sum(R.ravel().tolist())
             if finite:
@@ -655,6 +662,9 @@ class JacobianGuidance:
         self._qf = np.zeros(m.nq)
         self._vf = np.zeros(m.nv)
         self._a0 = np.zeros(m.nv)
+        self._shape = (self.n,)
+        #: the solved joints are all the model's, in order: the Jacobian is used unsliced
+        self._all_columns = self._base_idx is None and np.array_equal(self._idx, np.arange(m.nv))
 
     def _set_reach(self) -> None:
         """Shoulder joint and reach bound (module docstring); inf if a solved joint is prismatic."""
@@ -739,35 +749,46 @@ class JacobianGuidance:
                 names the argument).
             UnreachableError: out of reach with ``on_unreachable="raise"``.
         """
-        q, dq = self._check_q(q, "q", "rad"), self._check_q(dq, "dq", "rad/s")
+        # the loop's case (two finite float64 vectors of the right length) in one sum
+        if not (type(q) is type(dq) is _NDARRAY and q.shape == dq.shape == self._shape
+                and q.dtype is _F64 and dq.dtype is _F64
+                and _isfinite(sum(q.tolist()) + sum(dq.tolist()))):  # fmt: skip
+            q, dq = self._check_q(q, "q", "rad"), self._check_q(dq, "dq", "rad/s")
         p_d, R_d, v_d, w_d, a_d, dw_d = _sample_fields(sample)
-        qf, vf = self._state(q, dq, base_velocity)
+        if self._base_idx is None and base_velocity is None:
+            qf, vf = q, dq
+        else:
+            qf, vf = self._state(q, dq, base_velocity)
         m, d, fid = self.model, self.data, self._fid
         pin.forwardKinematics(m, d, qf, vf, self._a0)
         pin.computeJointJacobians(m, d)
         M = pin.updateFramePlacement(m, d, fid)
         Jf = pin.getFrameJacobian(m, d, fid, _LWA)
         e_R, flags = self._orient(R_d, M.rotation)
-        Bt = self._rhs(p_d, v_d, w_d, a_d, dw_d, M.translation, e_R, sample)
-        J = Jf[:, self._sl]
+        pl = p_d.tolist()
+        Bt = self._rhs(pl, v_d, w_d, a_d, dw_d, M.translation, e_R, sample)
+        J = Jf if self._all_columns else Jf[:, self._sl]
         if self._base_idx is not None and self.sample_rates == "world":
             self._cancel_base(Jf, Bt, base_acceleration)
-        return self._finish(q, J, Bt, p_d, flags)
+        return self._finish(q, J, Bt, pl, flags)
 
-    def _rhs(self, p_d, v_d, w_d, a_d, dw_d, p, e_R, sample) -> np.ndarray:
-        """Rows ``[x_d − x; ẋ_d; ẍ_d − J̇q̇]`` (3, 6); checks that the sample was finite."""
-        pl, pc, er = p_d.tolist(), p.tolist(), e_R.tolist()
+    def _rhs(self, pl, v_d, w_d, a_d, dw_d, p, e_R, sample) -> np.ndarray:
+        """Rows ``[x_d − x; ẋ_d; ẍ_d − J̇q̇]`` (3, 6); checks that the sample was finite.
+
+        ``pl``: ``p_d`` as a list (the per-joint arithmetic is done on Python floats: cheaper
+        than a dozen small numpy calls)."""
+        pc, er = p.tolist(), e_R.tolist()
         a, dw = a_d.tolist(), dw_d.tolist()
         j = pin.getFrameClassicalAcceleration(self.model, self.data, self._fid, _LWA).vector.tolist()
         rows = [pl[0] - pc[0], pl[1] - pc[1], pl[2] - pc[2], er[0], er[1], er[2]]
         rows += v_d.tolist() + w_d.tolist()
         rows += [a[0] - j[0], a[1] - j[1], a[2] - j[2], dw[0] - j[3], dw[1] - j[4], dw[2] - j[5]]
-        if not math.isfinite(sum(rows)):
+        if not _isfinite(sum(rows)):
             _sample_fields(sample, full=True)  # raises, naming the field
             raise NonFiniteError(f"sample: overflow in the task error or rates {rows}")
         return np.fromiter(rows, np.float64, 18).reshape(3, 6)
 
-    def _finish(self, q, J, Bt, p_d, flags) -> GuidanceResult:
+    def _finish(self, q, J, Bt, pl, flags) -> GuidanceResult:
         e_x = Bt[0]
         B = Bt.T
         if self._K is not None:  # thesis eq. (72) literally: K on the pose error only
@@ -776,23 +797,23 @@ class JacobianGuidance:
             J, B = self._W.dot(J), self._W.dot(B)
         X, sigma, lam, manip = self._solve(J, B)
         if lam > 0.0:
-            flags |= GuidanceStatus.NEAR_SINGULAR
+            flags |= _NEAR_SINGULAR
         limited: tuple[str, ...] = ()
         if self.limits != "off":
             X, limited = self._limit(q, J, B, X)
             if limited:
-                flags |= GuidanceStatus.JOINT_LIMIT
+                flags |= _JOINT_LIMIT
         e_q, dq_d, ddq_d = X[:, 0], X[:, 1], X[:, 2]
-        residual, unreachable = self._reachability(J, B[:, 0], e_q, p_d)
+        residual, unreachable = self._reachability(J, B[:, 0], e_q, pl)
         if unreachable:
-            flags |= GuidanceStatus.UNREACHABLE
+            flags |= _UNREACHABLE
         return GuidanceResult(e_q, dq_d, ddq_d, e_x, manip, sigma, lam, _STATUS[flags], limited, residual)
 
     # -- pieces of the update
 
     def _check_q(self, x: object, name: str, unit: str) -> np.ndarray:
-        if type(x) is np.ndarray and x.shape == (self.n,) and x.dtype == np.float64:
-            if math.isfinite(sum(x.tolist())):
+        if type(x) is _NDARRAY and x.shape == self._shape and x.dtype is _F64:
+            if _isfinite(sum(x.tolist())):
                 return x
         return as_vector(x, self.n, name, unit)
 
@@ -825,7 +846,7 @@ class JacobianGuidance:
         k, n = J.shape
         tall = k > n
         G = J.T.dot(J) if tall else J.dot(J.T)
-        ev = lapack.dsyev(G, compute_v=0)[0].tolist()
+        ev = _dsyev(G, 0)[0].tolist()  # compute_v=0 (positional: cheaper to parse)
         sigma = math.sqrt(ev[0]) if ev[0] > 0.0 else 0.0
         det = 1.0
         for x in ev:
@@ -836,11 +857,11 @@ class JacobianGuidance:
         if lam2 > 0.0:
             G.flat[:: G.shape[0] + 1] += lam2
         rhs = J.T.dot(B) if tall else B
-        _, Y, info = lapack.dposv(G, rhs)
+        _, Y, info = _dposv(G, rhs)
         if info != 0:  # numerically singular despite the test above (σ_min at rounding level)
             lam2 += lmax * lmax
             G.flat[:: G.shape[0] + 1] += lmax * lmax
-            _, Y, info = lapack.dposv(G, rhs)
+            _, Y, info = _dposv(G, rhs)
         X = Y if tall else J.T.dot(Y)
         return X, sigma, math.sqrt(lam2), manip
 
@@ -887,11 +908,12 @@ class JacobianGuidance:
             X[j] = (min(max(q[j], lo[j]), hi[j]) - q[j], 0.0, 0.0)
         return X
 
-    def _reachability(self, J, b, e_q, p_d) -> tuple[float, bool]:
-        """Residual of the step and the UNREACHABLE decision (module docstring)."""
+    def _reachability(self, J, b, e_q, pl) -> tuple[float, bool]:
+        """Residual of the step and the UNREACHABLE decision (module docstring); ``pl``: the
+        target position as a list [m]."""
         distance, far = math.nan, False
         if self._shoulder is not None:
-            x, y, z = p_d.tolist()
+            x, y, z = pl
             c = self._shoulder
             distance = math.sqrt((x - c[0]) ** 2 + (y - c[1]) ** 2 + (z - c[2]) ** 2)
             far = distance > self.reach

@@ -136,7 +136,8 @@ class Log:
             if f not in self.arrays:
                 what = f" ({FIELD_INFO[f]})" if f in FIELD_INFO else ""
                 need = f", needed {purpose}" if purpose else ""
-                self._fail(f, f"missing{what}{need}; the file holds: {', '.join(sorted(self.arrays)) or 'nothing'}")
+                held = ", ".join(sorted(self.arrays)) or "nothing"
+                self._fail(f, f"missing{what}{need}; the file holds: {held}")
 
     def finite_samples(self, *fields: str) -> int:
         """Number of leading samples whose ``t`` and ``fields`` are all finite (an unstable run's
@@ -182,8 +183,9 @@ class Log:
                 continue
             want = tuple(self.nv if d == "nv" else d for d in tail)
             if a.ndim < 1 or a.shape[0] != n:
-                self._fail(name, f"has {a.shape[0] if a.ndim else 0} rows, expected {n} (one per entry of 't')"
-                                 " — truncated or inconsistent log")  # fmt: skip
+                rows = a.shape[0] if a.ndim else 0
+                self._fail(name, f"has {rows} rows, expected {n} (one per entry of 't') — truncated or "
+                                 "inconsistent log")  # fmt: skip
             if tuple(a.shape[1:]) != want:
                 self._fail(name, f"expected shape ({n}, {', '.join(map(str, want))}), got {a.shape}".replace(
                     ", )", ")"))  # fmt: skip
@@ -193,7 +195,8 @@ class Log:
                 self._fail("weights", f"expected one row per entry of 't_w', got shape {w.shape} and "
                                       f"t_w {None if tw is None else tw.shape}")  # fmt: skip
         if "effort_limit" in self.arrays and self.arrays["effort_limit"].shape != (self.nv,):
-            self._fail("effort_limit", f"expected shape ({self.nv},), got {self.arrays['effort_limit'].shape}")
+            got = self.arrays["effort_limit"].shape
+            self._fail("effort_limit", f"expected shape ({self.nv},), got {got}")
 
     def _joint_names(self) -> tuple[str, ...]:
         names = self.arrays.get("joint_names")

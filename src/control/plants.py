@@ -18,6 +18,8 @@ Common interface (:class:`Plant`): ``reset(q, dq)``, ``step(tau, dt)``, ``q``, `
 ``nv``, ``joint_names``, ``tool_pose()``, ``tool_velocity()``, ``set_external_torque``,
 ``set_external_wrench``, ``clear_external``, ``add_payload``, ``remove_payload``,
 ``friction_scale``, ``energy()``, ``true_model``.  Make one with :func:`make_plant`.
+:class:`PinocchioPlant` also has ``tool_poses(q)``: the tool pose at many configurations at once
+(the simulation fills its logs with it after a run instead of querying every period).
 
 Units: SI; ``q`` [rad or m], ``q̇`` [rad/s or m/s], torques [N·m or N]; wrenches ``[f; τ]``
 [N, N·m] and tool velocities ``[v; ω]`` [m/s, rad/s] are world-aligned (axes of the world frame,
@@ -42,6 +44,7 @@ from youbot_model.exceptions import (
     DescriptionError,
     NonFiniteError,
     OptionError,
+    ShapeError,
     UnknownNameError,
 )
 from youbot_model.validation import as_vector
@@ -651,6 +654,30 @@ class PinocchioPlant(Plant):
         fid = self._tool()
         pin.forwardKinematics(self._truth, self._qdata, np.array(self._q))
         return pin.updateFramePlacement(self._truth, self._qdata, fid).homogeneous
+
+    def tool_poses(self, q: np.ndarray, out: tuple[np.ndarray, np.ndarray] | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """Tool poses at many configurations (for logs, after a run): what :meth:`tool_pose`
+        gives with the plant at each row of ``q`` (kinematics only; the state is not touched).
+
+        Args:
+            q: ``(N, nq)`` configurations [rad or m].
+            out: optional ``((N, 3), (N, 3, 3))`` arrays to fill.
+
+        Returns:
+            ``(positions (N, 3) [m], rotations (N, 3, 3))``, world frame.
+        """
+        q = np.asarray(q, dtype=np.float64)
+        if q.ndim != 2 or q.shape[1] != self.nq:
+            raise ShapeError(f"q: expected shape (N, {self.nq}), got shape {q.shape}")
+        fid = self._tool()
+        pos, rot = out if out is not None else (np.empty((len(q), 3)), np.empty((len(q), 3, 3)))
+        model, data, fk, place = self._truth, self._qdata, pin.forwardKinematics, pin.updateFramePlacement
+        for i in range(len(q)):
+            fk(model, data, q[i])
+            T = place(model, data, fid)
+            pos[i], rot[i] = T.translation, T.rotation
+        return pos, rot
 
     def tool_velocity(self) -> np.ndarray:
         """Tool frame velocity ``[v; ω]`` [m/s, rad/s], world-aligned, at its origin."""

@@ -12,11 +12,20 @@ one (``.sample(t) -> CartesianSample``) steered through a :class:`control.guidan
 ``controller.torque``, apply disturbances and payload events, let the plant integrate over the
 period with the torque held, log.  Jitter draws each period uniformly from ``period ± jitter``
 (seeded); the controller is told the true elapsed time.
+
+Speed (the loop runs tens of times faster than real time; ``python tools/bench.py``): a joint
+reference with ``sample_many`` (:class:`~control.trajectories.Excitation`) is sampled in blocks
+of periods at once when the period has no jitter (the times are then known in advance; the
+vectorised and the scalar sampling agree to rounding, ~1e-16); the tool poses of the log
+(desired ones by forward kinematics of ``q_d``, and the plant's where it offers
+``tool_poses``, as :class:`~control.plants.PinocchioPlant` does) are computed after the run from
+the logged configurations, not in the loop; ``wall_time_s`` includes that pass.
 """
 
 from __future__ import annotations
 
 import math
+import operator
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -128,6 +137,42 @@ def _desired(reference, guidance, t, q, dq) -> tuple[np.ndarray, np.ndarray, np.
     return q + g.e_q, g.dq_d, g.ddq_d, int(g.status), s
 
 
+#: Periods sampled at once by :class:`_Blocks`.
+BLOCK = 1024
+
+
+class _Blocks:
+    """A joint reference sampled ``BLOCK`` periods at a time with its ``sample_many``.
+
+    Only for a constant period (no jitter): the loop's times ``t_{k+1} = t_k + period`` are then
+    known in advance, and are reproduced here by the same floating-point additions; a time that
+    does not match (never expected) is sampled alone.
+    """
+
+    def __init__(self, reference: Any, period: float, duration: float):
+        self.ref, self.period, self.duration = reference, period, duration
+        self.k0, self.times, self.Q, self.DQ, self.DDQ = 0, [], None, None, None
+
+    def at(self, k: int, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        i = k - self.k0
+        if not 0 <= i < len(self.times):
+            self._fill(k, t)
+            i = 0
+        if self.times[i] != t:  # pragma: no cover - the loop's clock is the one reproduced
+            s = self.ref.sample(t)
+            return s.q, s.dq, s.ddq
+        return self.Q[i], self.DQ[i], self.DDQ[i]
+
+    def _fill(self, k: int, t: float) -> None:
+        n = max(1, min(BLOCK, math.ceil((self.duration - t) / self.period) + 1))
+        times, h = [t], self.period
+        for _ in range(n - 1):
+            t = t + h
+            times.append(t)
+        s = self.ref.sample_many(np.array(times))
+        self.k0, self.times, self.Q, self.DQ, self.DDQ = k, times, s.q, s.dq, s.ddq
+
+
 def simulate(
     plant: Any,
     controller: Any,
@@ -164,37 +209,60 @@ def simulate(
     plant.reset(q0, dq0)
     cfg, rng = config, np.random.default_rng(config.seed)
     n_steps = math.ceil(cfg.duration / (cfg.period - cfg.jitter))
-    logger = _Logger(n_steps, nv, cfg, controller)
+    logger = _Logger(n_steps, nv, cfg, controller, plant)
     show = sys.stderr.isatty() if cfg.progress is None else cfg.progress
     bar = _progress(cfg.duration, show)
+    vectorised = guidance is None and not cfg.jitter and hasattr(reference, "sample_many")
+    blocks = _Blocks(reference, cfg.period, cfg.duration) if vectorised else None
+    noisy = bool(cfg.noise_q or cfg.quantization or cfg.noise_dq)
+    disturbances, divergence, torque = cfg.disturbances, cfg.divergence, controller.torque
     wall0, t, dt_prev, stable, k = time.perf_counter(), 0.0, cfg.period, True, 0
     events = sorted(cfg.payloads, key=lambda ev: ev.t)
+    q, dq = plant.q, plant.dq
+    bar_dt = 0.0
     while t < cfg.duration - 1e-12:
-        while events and events[0].t <= t:
-            ev = events.pop(0)
-            plant.remove_payload() if ev.mass == 0 else plant.add_payload(ev.mass, ev.frame)
-        q, dq = plant.q, plant.dq
-        q_m, dq_m = _measure(q, dq, cfg, rng)
-        q_d, dq_d, ddq_d, status, cart = _desired(reference, guidance, t, q_m, dq_m)
-        tau = controller.torque(q_m, dq_m, q_d, dq_d, ddq_d, dt_prev)
-        _apply_disturbances(plant, cfg.disturbances, t)
+        if events and events[0].t <= t:
+            while events and events[0].t <= t:
+                ev = events.pop(0)
+                plant.remove_payload() if ev.mass == 0 else plant.add_payload(ev.mass, ev.frame)
+            q, dq = plant.q, plant.dq
+        q_m, dq_m = _measure(q, dq, cfg, rng) if noisy else (q, dq)
+        if blocks is not None:
+            q_d, dq_d, ddq_d = blocks.at(k, t)
+            status, cart = 0, None
+        else:
+            q_d, dq_d, ddq_d, status, cart = _desired(reference, guidance, t, q_m, dq_m)
+        tau = torque(q_m, dq_m, q_d, dq_d, ddq_d, dt_prev)
+        _apply_disturbances(plant, disturbances, t)
         dt = cfg.period + (rng.uniform(-cfg.jitter, cfg.jitter) if cfg.jitter else 0.0)
         logger.record(k, t, plant, q, dq, q_d, dq_d, ddq_d, tau, status, cart, controller)
         plant.step(tau, dt)
         if on_step is not None:
             on_step(t, q, dq, tau)
-        e_true = np.abs(q_d - q).max() if guidance is None else np.abs(q_d - q_m).max()
-        if not (np.isfinite(plant.q).all() and e_true < cfg.divergence):
+        # max |q_d − q| on Python floats (as np.abs(q_d − q).max(), without three numpy calls)
+        err = list(map(abs, map(_sub, q_d.tolist(), (q if guidance is None else q_m).tolist())))
+        q_next = plant.q
+        if not (_isfinite(sum(q_next.tolist()) + sum(err)) and max(err) < divergence):
             stable = False
             k += 1
             t += dt
             break
         dt_prev, t, k = dt, t + dt, k + 1
-        bar.update(dt)
+        q, dq = q_next, plant.dq
+        bar_dt += dt
+        if not k % 100:  # a progress bar update costs about a microsecond: every 100 periods
+            bar.update(bar_dt)
+            bar_dt = 0.0
+    if bar_dt:
+        bar.update(bar_dt)
     bar.close()
-    wall = time.perf_counter() - wall0
     log = logger.finish(k)
+    wall = time.perf_counter() - wall0
     return SimResult(log, _metrics(log, cfg, stable, wall, t))
+
+
+_sub = operator.sub
+_isfinite = math.isfinite
 
 
 def _measure(q, dq, cfg: SimConfig, rng) -> tuple[np.ndarray, np.ndarray]:
@@ -218,59 +286,88 @@ def _apply_disturbances(plant, disturbances, t: float) -> None:
 
 
 class _Logger:
-    """Preallocated log arrays."""
+    """Preallocated log arrays.
 
-    def __init__(self, n_steps: int, nv: int, cfg: SimConfig, controller: Any):
+    Tool poses are filled after the run from the logged configurations where possible (see the
+    module docstring): the desired ones of joint references (``fk_d``, per row whose Cartesian
+    sample was not given) always, the plant's when it has ``tool_poses``.
+    """
+
+    def __init__(self, n_steps: int, nv: int, cfg: SimConfig, controller: Any, plant: Any = None):
         n = n_steps // cfg.log_every + 2
         self.every, self.w_every = cfg.log_every, cfg.weight_log_every
         z = lambda *s: np.full((n, *s), np.nan)  # noqa: E731
         self.a = {k: z(nv) for k in ("q", "dq", "q_d", "dq_d", "ddq_d", "tau")}
         self.a.update(t=z(), tool_pos=z(3), tool_rot=z(3, 3), tool_pos_d=z(3), tool_rot_d=z(3, 3),
                       status=np.zeros(n, dtype=np.int64))  # fmt: skip
+        a = self.a
+        self._rows = (a["q"], a["dq"], a["q_d"], a["dq_d"], a["ddq_d"], a["tau"])
+        self._t, self._status = a["t"], a["status"]
         self.sub: dict[str, np.ndarray] = {}
         self.n, self.i = n, 0
         self.t_w: list[float] = []
         self.w: list[np.ndarray] = []
         self.effort = getattr(controller, "effort_limit", None)
+        self._weights = hasattr(controller, "weights_vector")
         self._fk = None
+        self._fk_d = np.zeros(n, dtype=bool)  # rows whose desired pose is the FK of q_d
+        self._plant_poses = callable(getattr(plant, "tool_poses", None))
+        self._plant = plant
 
     def record(self, k, t, plant, q, dq, q_d, dq_d, ddq_d, tau, status, cart, controller) -> None:
-        if k % self.w_every == 0 and hasattr(controller, "weights_vector"):
+        if self._weights and k % self.w_every == 0:
             self.t_w.append(t)
             self.w.append(controller.weights_vector.copy())
         if k % self.every or self.i >= self.n:
             return
         i, a = self.i, self.a
-        a["t"][i] = t
-        for name, v in (("q", q), ("dq", dq), ("q_d", q_d), ("dq_d", dq_d), ("ddq_d", ddq_d), ("tau", tau)):
-            a[name][i] = v
-        T = plant.tool_pose()
-        a["tool_pos"][i], a["tool_rot"][i] = T[:3, 3], T[:3, :3]
+        self._t[i] = t
+        rq, rdq, rqd, rdqd, rddqd, rtau = self._rows
+        rq[i], rdq[i], rqd[i], rdqd[i], rddqd[i], rtau[i] = q, dq, q_d, dq_d, ddq_d, tau
+        if not self._plant_poses:
+            T = plant.tool_pose()
+            a["tool_pos"][i], a["tool_rot"][i] = T[:3, 3], T[:3, :3]
         if cart is not None:
             a["tool_pos_d"][i], a["tool_rot_d"][i] = cart.p, cart.R
         else:
-            Td = self._tool_pose(plant, q_d)
-            a["tool_pos_d"][i], a["tool_rot_d"][i] = Td.translation, Td.rotation
-        a["status"][i] = status
+            self._fk_d[i] = True
+        self._status[i] = status
         info = getattr(controller, "info", None)
         if info is not None and info.subnets:
+            sub = self.sub
             for name, v in info.subnets.items():
-                if name not in self.sub:
-                    self.sub[name] = np.full((self.n, len(v)), np.nan)
-                self.sub[name][i] = v
+                arr = sub.get(name)
+                if arr is None:
+                    arr = sub[name] = np.full((self.n, len(v)), np.nan)
+                arr[i] = v
         self.i += 1
 
-    def _tool_pose(self, plant, q):
-        """Forward kinematics of the tool at q on the plant's (kinematically exact) model."""
+    def _tool_model(self, plant):
+        """(model, data, frame id) of the tool on the plant's (kinematically exact) model."""
         if self._fk is None:
             model = plant.true_model
             self._fk = (model, model.createData(), model.getFrameId("gripper_tip"))
-        model, data, fid = self._fk
-        pin.framesForwardKinematics(model, data, q)
-        return data.oMf[fid]
+        return self._fk
+
+    def _fill_poses(self, m: int) -> None:
+        """The tool poses not logged in the loop: FK of ``q_d`` (joint references; as
+        ``framesForwardKinematics`` would give, one frame only) and the plant's own."""
+        a = self.a
+        rows = np.flatnonzero(self._fk_d[:m])
+        if rows.size:
+            model, data, fid = self._tool_model(self._plant)
+            fk, place = pin.forwardKinematics, pin.updateFramePlacement
+            pos, rot, Qd = a["tool_pos_d"], a["tool_rot_d"], a["q_d"]
+            for i in rows.tolist():
+                fk(model, data, Qd[i])
+                T = place(model, data, fid)
+                pos[i], rot[i] = T.translation, T.rotation
+        if self._plant_poses and m:
+            self._plant.tool_poses(a["q"][:m], out=(a["tool_pos"][:m], a["tool_rot"][:m]))
 
     def finish(self, k: int) -> dict[str, Any]:
         m = self.i
+        self._fill_poses(m)
         log = {key: v[:m] for key, v in self.a.items()}
         log.update({f"tau_{name}": v[:m] for name, v in self.sub.items()})
         log["e"] = log["q_d"] - log["q"]
@@ -310,7 +407,18 @@ def _metrics(log: dict[str, Any], cfg: SimConfig, stable: bool, wall: float, t_e
         half = tw >= tw[-1] / 2
         norms = np.linalg.norm(w[half], axis=1)
         out["weight_norm_change_last_half"] = float((norms.max() - norms.min()) / max(norms.max(), 1e-300))
+        out["weight_norm_drift_last_half"] = _norm_drift(tw[half], norms)
     return out
+
+
+def _norm_drift(t: np.ndarray, norms: np.ndarray, window: float = 10.0) -> float:
+    """|mean norm over the last ``window`` s − mean over the first ``window`` s| / mean, over the
+    samples given: the drift of the weights, with their oscillation over a trajectory period
+    (10 s for the excitation) averaged out."""
+    if t.size < 2 or t[-1] - t[0] < 2 * window:
+        return math.nan
+    first, last = norms[t <= t[0] + window].mean(), norms[t >= t[-1] - window].mean()
+    return float(abs(last - first) / max(first, 1e-300))
 
 
 class _NoBar:

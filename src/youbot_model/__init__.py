@@ -34,9 +34,11 @@ from youbot_model.description import (
 )
 from youbot_model.exceptions import (
     DescriptionError,
+    LogError,
     NonFiniteError,
     OptionError,
     ParameterError,
+    PortInUseError,
     ShapeError,
     UnknownNameError,
     UnsupportedModelError,
@@ -55,9 +57,11 @@ __all__ = [
     "THESIS_SIGNS",
     "TOOL_FRAME",
     "DescriptionError",
+    "LogError",
     "NonFiniteError",
     "OptionError",
     "ParameterError",
+    "PortInUseError",
     "ShapeError",
     "UnknownNameError",
     "UnsupportedModelError",

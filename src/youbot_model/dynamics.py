@@ -359,13 +359,22 @@ def slotine_li_regressor(
     dq = _vec(dq, nv, "dq", _DQ)
     dq_r = _vec(dq_r, nv, "dq_r", _DQ)
     ddq_r = _vec(ddq_r, nv, "ddq_r", _DDQ)
+    return _slotine_li(model, data, q, dq, dq_r, ddq_r)
+
+
+def _slotine_li(model: pin.Model, data: pin.Data, q: np.ndarray, dq: np.ndarray, dq_r: np.ndarray,
+                ddq_r: np.ndarray) -> np.ndarray:  # fmt: skip
+    """:func:`slotine_li_regressor` without the input checks, for callers that checked them
+    (the control loop: :class:`control.adaptive.AdaptiveController`).  The arguments must be
+    finite float64 vectors of the right lengths; nothing is verified here."""
+    reg = pin.computeJointTorqueRegressor
     v = dq + dq_r
     v *= _INV_SQRT8
-    Y = pin.computeJointTorqueRegressor(model, data, q, v, ddq_r)
+    Y = reg(model, data, q, v, ddq_r)
     Y *= 2.0
     v = dq - dq_r
     v *= 0.5
-    Y -= pin.computeJointTorqueRegressor(model, data, q, v, ddq_r)
+    Y -= reg(model, data, q, v, ddq_r)
     return Y
 
 
@@ -405,12 +414,19 @@ def slotine_li_regressor_parts(
     dq = _vec(dq, nv, "dq", _DQ)
     dq_r = _vec(dq_r, nv, "dq_r", _DQ)
     ddq_r = _vec(ddq_r, nv, "ddq_r", _DDQ)
-    zero = _zeros(nv)
-    Y_G = pin.computeJointTorqueRegressor(model, data, q, zero, zero)
-    Y_M = pin.computeJointTorqueRegressor(model, data, q, zero, ddq_r)
+    return _slotine_li_parts(model, data, q, dq, dq_r, ddq_r)
+
+
+def _slotine_li_parts(model: pin.Model, data: pin.Data, q: np.ndarray, dq: np.ndarray, dq_r: np.ndarray,
+                      ddq_r: np.ndarray) -> SlotineLiParts:  # fmt: skip
+    """:func:`slotine_li_regressor_parts` without the input checks (see :func:`_slotine_li`)."""
+    reg = pin.computeJointTorqueRegressor
+    zero = _zeros(model.nv)
+    Y_G = reg(model, data, q, zero, zero)
+    Y_M = reg(model, data, q, zero, ddq_r)
     Y_M -= Y_G
-    Y_C = pin.computeJointTorqueRegressor(model, data, q, (dq + dq_r) * 0.5, zero)
-    Y_C -= pin.computeJointTorqueRegressor(model, data, q, (dq - dq_r) * 0.5, zero)
+    Y_C = reg(model, data, q, (dq + dq_r) * 0.5, zero)
+    Y_C -= reg(model, data, q, (dq - dq_r) * 0.5, zero)
     return SlotineLiParts(Y_M, Y_C, Y_G)
 
 
