@@ -552,16 +552,21 @@ def serve(log: object, port: int | None = None, zmq_url: str | None = None, host
         return 0
     finally:
         server.stop()
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for signum, handler in (previous or {}).items():
+            signal.signal(signum, handler)
 
 
-def _sigterm_as_interrupt() -> Any:
-    """Make SIGTERM raise KeyboardInterrupt (main thread only); returns the previous handler."""
+def _sigterm_as_interrupt() -> dict[int, Any] | None:
+    """Make Ctrl-C (SIGINT) and SIGTERM raise KeyboardInterrupt (main thread only).
+
+    SIGINT is installed explicitly too: a process started in the background by a
+    non-interactive shell inherits SIGINT *ignored*, and Python then keeps ignoring Ctrl-C.
+    Returns the previous handlers.
+    """
     if threading.current_thread() is not threading.main_thread():
         return None
 
     def handler(signum: int, frame: object) -> None:
         raise KeyboardInterrupt
 
-    return signal.signal(signal.SIGTERM, handler)
+    return {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
