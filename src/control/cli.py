@@ -284,6 +284,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return run_demo(args.out, plant=args.plant, duration=args.duration)
 
 
+def add_bench(sub: argparse._SubParsersAction) -> None:
+    """``youbot bench ...`` is handed whole to :func:`control.bench.main` (see :func:`main`)."""
+    sub.add_parser("bench", help="timing benchmark (= tools/bench.py; `youbot bench --help`)",
+                   add_help=False)  # fmt: skip
+
+
 def add_demo(sub: argparse._SubParsersAction) -> None:
     from control.scenarios import PLANTS
 
@@ -346,11 +352,17 @@ def build_parser() -> argparse.ArgumentParser:
     add_play(sub)
     add_plot(sub)
     add_demo(sub)
+    add_bench(sub)
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``youbot`` console script; returns the exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["bench"]:  # the benchmark has its own options
+        from control.bench import main as bench_main
+
+        return bench_main(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
