@@ -303,44 +303,33 @@ def add_demo(sub: argparse._SubParsersAction) -> None:
 # ----------------------------------------------------------------------------------- main
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return v
+def _arg_type(convert, ok, expected: str):
+    """An argparse ``type=``: ``convert(text)`` that must satisfy ``ok``, else one clear error."""
+
+    def parse(text: str):
+        try:
+            v = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+        if not ok(v):
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
+        return v
+
+    return parse
 
 
-def _port(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a port number 1..65535, got {text!r}") from None
-    if not 0 < v < 65536:
-        raise argparse.ArgumentTypeError(f"expected a port number 1..65535, got {text!r}")
-    return v
+_positive_int = _arg_type(int, lambda v: v > 0, "a positive integer")
+_port = _arg_type(int, lambda v: 0 < v < 65536, "a port number 1..65535")
+_positive_float = _arg_type(float, lambda v: math.isfinite(v) and v > 0, "a positive number")
+_nonneg_float = _arg_type(float, lambda v: math.isfinite(v) and v >= 0, "a number >= 0")
 
 
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return v
 
 
-def _nonneg_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
-    if not (math.isfinite(v) and v >= 0):
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
-    return v
+
+
+
+
 
 
 def build_parser() -> argparse.ArgumentParser:
