@@ -354,12 +354,14 @@ def slotine_li_regressor(
     Returns:
         ``(nv, 10 (njoints − 1))`` matrix, columns as :func:`joint_torque_regressor`.
     """
-    nq, nv = model.nq, model.nv
-    q = _vec(q, nq, "q", _Q)
-    dq = _vec(dq, nv, "dq", _DQ)
-    dq_r = _vec(dq_r, nv, "dq_r", _DQ)
-    ddq_r = _vec(ddq_r, nv, "ddq_r", _DDQ)
-    return _slotine_li(model, data, q, dq, dq_r, ddq_r)
+    return _slotine_li(model, data, *_reference_args(model, q, dq, dq_r, ddq_r))
+
+
+def _reference_args(model: pin.Model, q, dq, dq_r, ddq_r) -> tuple[np.ndarray, ...]:
+    """The checked (q, q̇, q̇_r, q̈_r) of the Slotine–Li regressors."""
+    nv = model.nv
+    return (_vec(q, model.nq, "q", _Q), _vec(dq, nv, "dq", _DQ), _vec(dq_r, nv, "dq_r", _DQ),
+            _vec(ddq_r, nv, "ddq_r", _DDQ))  # fmt: skip
 
 
 def _slotine_li(model: pin.Model, data: pin.Data, q: np.ndarray, dq: np.ndarray, dq_r: np.ndarray,
@@ -409,12 +411,7 @@ def slotine_li_regressor_parts(
     Returns:
         :class:`SlotineLiParts` of three ``(nv, 10 (njoints − 1))`` matrices.
     """
-    nq, nv = model.nq, model.nv
-    q = _vec(q, nq, "q", _Q)
-    dq = _vec(dq, nv, "dq", _DQ)
-    dq_r = _vec(dq_r, nv, "dq_r", _DQ)
-    ddq_r = _vec(ddq_r, nv, "ddq_r", _DDQ)
-    return _slotine_li_parts(model, data, q, dq, dq_r, ddq_r)
+    return _slotine_li_parts(model, data, *_reference_args(model, q, dq, dq_r, ddq_r))
 
 
 def _slotine_li_parts(model: pin.Model, data: pin.Data, q: np.ndarray, dq: np.ndarray, dq_r: np.ndarray,
