@@ -1,4 +1,5 @@
-"""The package installs as a wheel (not editable) and finds its URDFs inside the installation."""
+"""The package installs as a wheel (not editable): it finds its URDFs inside the installation and
+its compiled kernels (control._fastpath, built into the wheel) load there."""
 
 from __future__ import annotations
 
@@ -33,9 +34,13 @@ def test_wheel_installs_and_loads_from_another_directory(tmp_path):
     elsewhere.mkdir()
     out = subprocess.run(
         [str(py), "-c",
-         "import youbot_model as ym; r = ym.load(); print(ym.urdf_path()); print(r.model.nq)"],
+         "import youbot_model as ym; r = ym.load(); print(ym.urdf_path()); print(r.model.nq); "
+         "from control import fastpath; import control; print(fastpath.available()); print(control.__file__)"],
         cwd=elsewhere, check=True, capture_output=True, text=True,
     ).stdout.split()
     assert out[1] == "5"
+    # the compiled kernels came with the wheel and load from the installed package
+    assert out[2] == "True"
+    assert Path(out[3]).is_relative_to(venv), out[3]
     assert Path(out[0]).is_file()
     assert Path(out[0]).is_relative_to(venv), out[0]

@@ -2,9 +2,10 @@
 
 Public names (import from here)::
 
-    from control import JacobianGuidance, AdaptiveController, simulate, scenarios
+    from control import JacobianGuidance, AdaptiveController, CartesianLoop
 """
 
+from control.adaptive import AdaptiveController
 from control.guidance import (
     GuidanceResult,
     GuidanceStatus,
@@ -13,6 +14,7 @@ from control.guidance import (
     UnreachableError,
     UnreachableWarning,
 )
+from control.loop import CartesianLoop
 from control.trajectories import (
     CartesianSample,
     Circle,
@@ -24,6 +26,8 @@ from control.trajectories import (
 )
 
 __all__ = [
+    "AdaptiveController",
+    "CartesianLoop",
     "CartesianSample",
     "Circle",
     "Excitation",

@@ -49,6 +49,7 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 
+from control import fastpath
 from control.controller import StepInfo, TorqueController
 from control.gains import GainDesign, adaptation_gains, design_gains, parameter_scales
 from youbot_model import dynamics
@@ -57,6 +58,7 @@ from youbot_model.exceptions import OptionError, ShapeError, UnknownNameError
 STRUCTURES = ("shared", "subnets")
 _isfinite = math.isfinite
 SUBNETS = ("inertia", "coriolis", "gravity", "friction")
+_SUBNET_KEYS = (*SUBNETS, "feedback")
 
 
 @dataclass(frozen=True)
@@ -88,6 +90,9 @@ class AdaptiveOptions:
             not know).
         adaptation_time: τ_a [s]: no weight may adapt faster than this (Γ capped per parameter
             by the inertia it acts on, :func:`control.gains.adaptation_gains`).
+        fast: run the step in the compiled kernel (:mod:`control.fastpath`) when it is
+            available and implements the model's joints (the same arithmetic; False: the
+            Python code, for comparison and debugging).
     """
 
     period: float = 1e-3
@@ -104,6 +109,7 @@ class AdaptiveOptions:
     record_subnets: bool = True
     friction_scale: tuple[float, float] = (1.0, 1.0)
     adaptation_time: float = 0.01
+    fast: bool = True
 
 
 class AdaptiveController(TorqueController):
@@ -206,6 +212,18 @@ class AdaptiveController(TorqueController):
         q = pin.neutral(self._gain_model) + 0.3 * np.sin(np.arange(1.0, self.nv + 1.0))
         M = pin.crba(self._gain_model, self._gain_data, q)
         self._crba_full = bool(np.array_equal(M, M.T))
+        self._kernel = None
+        if opt.fast and fastpath.available() and fastpath.unsupported_joint(self.model) is None:
+            self._kernel = fastpath.ext.AdaptiveKernel(
+                fastpath.model_spec(self.model), fastpath.model_spec(self._gain_model), self._shared,
+                bool(opt.record_subnets), self._lam, self._kv, self._width, self._kappa, self._adapt,
+                self._project, self.saturate, self._gamma, self._lo, self._hi, self.effort_limit)  # fmt: skip
+            self._out_shape = (self._kernel.rows, n)
+
+    @property
+    def compiled(self) -> bool:
+        """Whether :meth:`torque` runs in the compiled kernel (:mod:`control.fastpath`)."""
+        return self._kernel is not None
 
     def reset(self) -> None:
         """Restore the initial weights."""
@@ -251,7 +269,11 @@ class AdaptiveController(TorqueController):
         Returns:
             (nv,) torque, finite and within the effort limits.
         """
+        if self._kernel is not None and self._loop_arrays(q, dq, q_d, dq_d, ddq_d, dt):
+            return self._torque_compiled(q, dq, q_d, dq_d, ddq_d, dt)
         q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)
+        if self._kernel is not None:
+            return self._torque_compiled(q, dq, q_d, dq_d, ddq_d, dt)
         lam = self._lam
         Kv = pin.crba(self._gain_model, self._gain_data, q)  # a fresh copy: scaled in place
         if not self._crba_full:
@@ -297,6 +319,49 @@ class AdaptiveController(TorqueController):
             self._update(Ys, Y_F, np.where(sat, 0.0, r) if self._any_saturated else r, dt)
         self.info = StepInfo(e, de, r, tau, demand, sat, subnets)
         return tau
+
+    def _torque_compiled(self, q, dq, q_d, dq_d, ddq_d, dt) -> np.ndarray:
+        """:meth:`torque` in the compiled kernel: the same law, one call.  The kernel refuses
+        non-finite inputs and demands before it updates anything; the checks here then name the
+        culprit.  :attr:`info` is built from the kernel's rows (e, ė, r, τ, demand, saturated,
+        then the subnet torques) when it is read."""
+        out = np.empty(self._out_shape)
+        flags = self._kernel.step(q, dq, q_d, dq_d, ddq_d, dt, self.weights_vector, out)
+        if flags & 1:
+            q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)  # raises for inputs
+            self._finite_or_raise(np.full(self.nv, np.nan), (q, "q"), (dq, "dq"), (q_d, "q_d"),
+                                  (dq_d, "dq_d"), (ddq_d, "ddq_d"))  # fmt: skip
+        self._any_saturated = flags & 2
+        self._rows = out
+        return out[3]
+
+    @property
+    def info(self) -> StepInfo | None:
+        """What the last :meth:`torque` call computed (:class:`~control.controller.StepInfo`)."""
+        out = self._rows
+        if out is not None:
+            e, de, r, tau, demand, sat, *parts = out
+            subnets = dict(zip(_SUBNET_KEYS, parts, strict=True)) if parts else None
+            self._info = StepInfo(e, de, r, tau, demand, sat != 0.0, subnets)
+            self._rows = None
+        return self._info
+
+    def last_subnet_torques(self) -> np.ndarray | None:
+        """The per-part torques [N·m] of the last :meth:`torque` call as one (5, nv) array, rows
+        inertia, Coriolis, gravity, friction, feedback (thesis eqs. 61–64 and K_v r), or None
+        when not recorded (``record_subnets=False``).  The same numbers as ``info.subnets``,
+        without building the dictionary (for loggers)."""
+        if not self.options.record_subnets:
+            return None
+        out = self._rows
+        if out is not None:
+            return out[6:]
+        sub = self._info.subnets if self._info is not None else None
+        return None if sub is None else np.array([sub[k] for k in _SUBNET_KEYS])
+
+    @info.setter
+    def info(self, value: StepInfo | None) -> None:
+        self._info, self._rows = value, None
 
     def _update(self, Ys, Y_F, r, dt) -> None:
         """Ŵ ← Ŵ + T Γ (φ rᵀ − κ‖r‖Ŵ), then the box projection (thesis eq. 57, App. B).

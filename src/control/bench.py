@@ -5,10 +5,14 @@
 ``base="freedoms"`` mode: every joint solved), the median and the 99th percentile of the time
 per call of
 
-* ``control_step``: one full adaptive control step, :meth:`JacobianGuidance.update` from a
-  Cartesian sample, then :meth:`AdaptiveController.torque` (regressor, torque, saturation,
-  weight update), with ``record_subnets=False`` (the loop's fast path: two regressor calls);
-  ``control_step_subnets`` the same with the per-subnet torques recorded (four calls);
+* ``control_step``: one full adaptive control step, :meth:`control.loop.CartesianLoop.step`
+  from a Cartesian sample: the guidance update (FK, J, J̇q̇, damped least squares) then the
+  adaptive torque (regressor, torque, saturation, weight update), with ``record_subnets=False``
+  (the loop's fast path); ``control_step_composed`` the same as two calls
+  (:meth:`JacobianGuidance.update`, then :meth:`AdaptiveController.torque`);
+  ``control_step_subnets`` with the per-subnet torques recorded; ``control_step_python``
+  the composed step on the Python code (``fast=False``: no compiled kernel), the column
+  "Python code" of the table, for the controller's, the guidance's and the plant's rows too;
 * ``guidance`` and ``torque`` alone, the Slotine–Li ``regressor``
   (:func:`youbot_model.dynamics.slotine_li_regressor`, the public, checked call),
   ``kinematics`` (FK + world-aligned tool Jacobian + ``J̇q̇``), and one 1 ms ``plant_step`` of
@@ -75,6 +79,7 @@ import pinocchio as pin
 import youbot_model as ym
 from control.adaptive import AdaptiveController
 from control.guidance import JacobianGuidance
+from control.loop import CartesianLoop
 from control.scenarios import CIRCLE_START_DEG
 from control.trajectories import CartesianSample
 from youbot_model import dynamics, lagrange, poe, screws
@@ -173,7 +178,12 @@ class _Case:
         believed = perturbed_model(m, 0.5, 0)
         self.ctrl = AdaptiveController(m, init=believed, record_subnets=False)
         self.ctrl_sub = AdaptiveController(m, init=believed, record_subnets=True)
-        self.guidance = JacobianGuidance(m, _TOOL, base="arm" if base != "planar" else "freedoms")
+        mode = "arm" if base != "planar" else "freedoms"
+        self.guidance = JacobianGuidance(m, _TOOL, base=mode)
+        # the same objects on the Python code (fast=False), timed side by side
+        self.ctrl_py = AdaptiveController(m, init=believed, record_subnets=False, fast=False)
+        self.guidance_py = JacobianGuidance(m, _TOOL, base=mode, fast=False)
+        self.loop = CartesianLoop(self.guidance, self.ctrl)
         q_c = pin.neutral(m)  # the circles' start: tool forward and down, away from singularities
         q_c[[m.joints[m.getJointId(name)].idx_q for name in ym.ARM_JOINTS]] = ym.from_thesis(
             np.radians(CIRCLE_START_DEG))
@@ -207,6 +217,7 @@ class _Case:
         from control.plants import MuJoCoPlant, PinocchioPlant
 
         self.plants["pinocchio"] = PinocchioPlant(robot)
+        self.plant_py = PinocchioPlant(robot, fast=False)
         if with_mujoco:
             self.plants["mujoco"] = MuJoCoPlant(robot)
 
@@ -222,22 +233,29 @@ def _fast(case: _Case, n: int, warmup: int) -> dict[str, dict[str, float]]:
     zero = np.zeros(m.nv)
     out: dict[str, dict[str, float]] = {}
 
-    def step(i: int, c: AdaptiveController = ctrl) -> None:
+    def step(i: int, c: AdaptiveController = ctrl, g: JacobianGuidance = g) -> None:
         q, dq = qs[i % N], dqs[i % N]
         res = g.update(q, dq, ss[i % N])
         c.torque(q, dq, q + res.e_q, res.dq_d, res.ddq_d, _PERIOD)
 
-    out["control_step"] = _time_both(step, n, warmup)
+    loop = case.loop
+    out["control_step"] = _time_both(lambda i: loop.step(qs[i % N], dqs[i % N], ss[i % N], _PERIOD), n,
+                                     warmup)  # fmt: skip
+    out["control_step_composed"] = _time_both(step, n, warmup)
+    out["control_step_python"] = _time_both(lambda i: step(i, case.ctrl_py, case.guidance_py), n, warmup)
     out["control_step_subnets"] = _time_both(lambda i: step(i, ctrl_sub), n, warmup)
     out["guidance"] = _time_both(lambda i: g.update(qs[i % N], dqs[i % N], ss[i % N]), n, warmup)
+    gp = case.guidance_py
+    out["guidance_python"] = _time_both(lambda i: gp.update(qs[i % N], dqs[i % N], ss[i % N]), n, warmup)
     targets = case.targets
 
-    def torque(i: int) -> None:
+    def torque(i: int, c: AdaptiveController = ctrl) -> None:
         k = i % N
         qd, dqd, ddqd = targets[k]
-        ctrl.torque(qs[k], dqs[k], qd, dqd, ddqd, _PERIOD)
+        c.torque(qs[k], dqs[k], qd, dqd, ddqd, _PERIOD)
 
     out["torque"] = _time_both(torque, n, warmup)
+    out["torque_python"] = _time_both(lambda i: torque(i, case.ctrl_py), n, warmup)
 
     def regressor(i: int) -> None:
         k = i % N
@@ -257,6 +275,7 @@ def _fast(case: _Case, n: int, warmup: int) -> dict[str, dict[str, float]]:
     out["kinematics"] = _time_both(kinematics, n, warmup)
     for kind, plant in case.plants.items():
         out[f"plant_step_{kind}"] = _time_plant(case, plant, n, warmup)
+    out["plant_step_pinocchio_python"] = _time_plant(case, case.plant_py, n, warmup)
     return out
 
 
@@ -508,8 +527,11 @@ def machine() -> dict[str, Any]:
         versions["scipy"] = scipy.__version__
     except ImportError:  # pragma: no cover - a dependency
         versions["scipy"] = None
+    from control import fastpath
+
     return {"cpu": cpu, "cores": os.cpu_count(), "usable_cores": usable, "platform": platform.platform(),
-            "load_average": _load(), "versions": versions}  # fmt: skip
+            "load_average": _load(), "versions": versions,
+            "compiled_kernels": fastpath.available(), "compiled_kernels_reason": fastpath.REASON}  # fmt: skip
 
 
 def _load() -> list[float] | None:
@@ -545,8 +567,9 @@ def _busy_and_steal(t0: list[int] | None, t1: list[int] | None) -> dict[str, flo
 
 
 QUANTITIES = (
-    # (key, label, reference key or None)
-    ("control_step", "full control step (guidance + adaptive torque)", "control_step"),
+    # (key, label, reference key or None); "<key>_python": the same on the Python code (fast=False)
+    ("control_step", "full control step: CartesianLoop.step", "control_step"),
+    ("control_step_composed", "  same, JacobianGuidance.update + .torque", None),
     ("control_step_subnets", "  same, subnet torques recorded (4 regressor calls)", None),
     ("guidance", "JacobianGuidance.update", None),
     ("torque", "AdaptiveController.torque", None),
@@ -611,8 +634,10 @@ def _headline(res: dict[str, Any]) -> dict[str, Any]:
         out[f"{prefix}reference_step_us_median"] = ref["control_step"]["median_us"]
         out[f"{prefix}speedup_vs_reference"] = (ref["control_step"]["median_us"]
                                                 / f["control_step"]["median_us"])  # fmt: skip
+        out[f"{prefix}control_step_python_us_median"] = f["control_step_python"]["median_us"]
         for key in ("guidance", "torque", "regressor", "kinematics", "plant_step_pinocchio",
-                    "plant_step_mujoco"):  # fmt: skip
+                    "plant_step_mujoco", "guidance_python", "torque_python",
+                    "plant_step_pinocchio_python"):  # fmt: skip
             if key in f:
                 out[f"{prefix}{key}_us_median"] = f[key]["median_us"]
                 out[f"{prefix}{key}_us_p99"] = f[key]["p99_us"]
@@ -638,6 +663,8 @@ def report(res: dict[str, Any]) -> str:
         f"load average (1, 5, 15 min): before {mi['load_average']}, after {mi.get('load_average_after')}; "
         f"CPU time of the machine during the run: {_share(mi.get('cpu_share_during_run'))}",
         "versions: " + ", ".join(f"{k} {val}" for k, val in v.items()),
+        "compiled kernels (control._fastpath): " + ("yes" if mi.get("compiled_kernels") else
+                                                     f"NO ({mi.get('compiled_kernels_reason')})"),
         f"per call: {res['repeat']} calls (reference {res['repeat_reference']}), warm-up {res['warmup']}, "
         f"gc off; timer overhead {res['timer_overhead_us']:.2f} us (not subtracted); CPU = this thread's "
         "CPU time per call (time.thread_time, ~0.5 us overhead): the cost without preemption"
@@ -648,8 +675,8 @@ def report(res: dict[str, Any]) -> str:
         f, ref = r["fast"], r["reference"]
         lines.append("")
         head = f"base={base} ({r['nv']} joints)"
-        lines.append(f"{head:<54}    wall time [us]      CPU [us]    numpy thesis formulas")
-        lines.append(f"{'':<54} median      p99  median   p99   median [us]   ratio")
+        lines.append(f"{head:<54}    wall time [us]      CPU [us]  Python code     numpy thesis formulas")
+        lines.append(f"{'':<54} median      p99  median   p99  median  ratio  median [us]   ratio")
         for key, label, rkey in QUANTITIES:
             if key not in f:
                 continue
@@ -659,6 +686,9 @@ def report(res: dict[str, Any]) -> str:
                 noisy.append(f"{base}/{key}")
             row = (f"  {label:<52} {s['median_us']:8.1f} {s['p99_us']:8.1f} {s['cpu_median_us']:7.1f} "
                    f"{s['cpu_p99_us']:5.0f}")  # fmt: skip
+            py = f.get(f"{key}_python")
+            row += (f"  {py['median_us']:6.1f} {py['median_us'] / s['median_us']:5.1f}x" if py
+                    else " " * 15)  # fmt: skip
             if rkey is not None:
                 rs = ref[rkey]
                 if _noisy(rs):

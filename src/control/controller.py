@@ -115,6 +115,16 @@ class TorqueController:
         check_period(dt)
         return tuple(out)
 
+    def _loop_arrays(self, q, dq, q_d, dq_d, ddq_d, dt) -> bool:
+        """Whether the arguments are what a loop passes: float64 arrays of shape (nv,) and a float
+        period in :data:`PERIOD_RANGE` (their values are checked by the compiled kernels)."""
+        shape = self._shape
+        return (type(q) is type(dq) is type(q_d) is type(dq_d) is type(ddq_d) is _NDARRAY
+                and q.shape == dq.shape == q_d.shape == dq_d.shape == ddq_d.shape == shape
+                and q.dtype is _F64 and dq.dtype is _F64 and q_d.dtype is _F64 and dq_d.dtype is _F64
+                and ddq_d.dtype is _F64 and type(dt) is float
+                and PERIOD_RANGE[0] <= dt <= PERIOD_RANGE[1])  # fmt: skip
+
     def _finite_or_raise(self, tau: np.ndarray, *arrays: tuple[np.ndarray, str]) -> None:
         """A NaN or infinity in any input reaches the torque; name the culprit."""
         if _isfinite(sum(tau.tolist())) or np.isfinite(tau).all():

@@ -117,6 +117,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import lapack
 
+from control import fastpath
 from control.trajectories import CartesianSample
 from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError, UnknownNameError, YoubotError
 from youbot_model.screws import exp_coords_eq9
@@ -181,6 +182,8 @@ class GuidanceStatus(enum.IntFlag):
 _STATUS = tuple(GuidanceStatus(i) for i in range(32))  # avoids building flags in the loop
 # the flags as plain ints for the loop (IntFlag arithmetic costs ~1 µs per operation)
 _NEAR_SINGULAR, _JOINT_LIMIT, _UNREACHABLE = 1, 2, 4
+# the compiled kernel's extra bits (control/_fastpath.cpp: G_NONFINITE, G_REDIRECT, G_MASK_SHIFT)
+_K_NONFINITE, _K_REDIRECT, _K_SHIFT = 1 << 8, 1 << 9, 16
 
 
 class UnreachableWarning(UserWarning):
@@ -558,6 +561,9 @@ class JacobianGuidance:
         reach_persist: consecutive updates above it that declare UNREACHABLE (default 20).
         sample_rates: ``"world"`` or ``"relative"``: what the rates of a ``base="moving"``
             sample are (module docstring).
+        fast: run :meth:`update` in the compiled kernel (:mod:`control.fastpath`) where it
+            implements the configuration (``"log"`` orientation, every model joint solved:
+            ``base="arm"`` or ``"freedoms"``); False: always the Python code.
 
     Raises:
         UnknownNameError: an unknown option value, tool frame.
@@ -580,6 +586,7 @@ class JacobianGuidance:
         reach_tolerance: float = 1e-3,
         reach_persist: int = 20,
         sample_rates: str = "world",
+        fast: bool = True,
     ):
         self.model = m = getattr(model, "model", model)
         if not isinstance(m, pin.Model):
@@ -614,6 +621,7 @@ class JacobianGuidance:
         self._set_weights(task_weights)
         self._set_joints()
         self._set_reach()
+        self._set_kernel(bool(fast))
         self.reset()
 
     # -- construction helpers
@@ -692,6 +700,41 @@ class JacobianGuidance:
         self.shoulder = d.oMi[first].translation.copy()
         self._shoulder = tuple(self.shoulder.tolist())
 
+    def _set_kernel(self, fast: bool) -> None:
+        self._kernel = None
+        self._last_compiled = False
+        if not (fast and fastpath.available() and self.orientation == "log" and self._all_columns
+                and fastpath.unsupported_joint(self.model) is None):  # fmt: skip
+            return
+        weighting = 2 if self._K is not None else (1 if self._W is not None else 0)
+        W = self._W if self._W is not None else np.zeros((0, 6))
+        K = self._K if self._K is not None else np.zeros(0)
+        self._kernel = fastpath.ext.GuidanceKernel(
+            fastpath.model_spec(self.model, self._fid), weighting, W, K, self.damping.epsilon,
+            self.damping.lambda_max, LIMIT_MODES.index(self.limits) + 1 if self.limits != "off" else 0,
+            self.limit_horizon, np.array(self._lo), np.array(self._hi), self.reach_tolerance)  # fmt: skip
+        self._info = np.empty(4)
+        self._X_shape = (self.n, 3)
+
+    @property
+    def compiled(self) -> bool:
+        """Whether :meth:`update` runs in the compiled kernel (:mod:`control.fastpath`)."""
+        return self._kernel is not None
+
+    def last_tool_pose(self) -> pin.SE3:
+        """The tool pose [m] in the reference frame (world, or B for ``base="moving"``) at the
+        configuration of the last :meth:`update` (a copy)."""
+        if self._last_compiled:
+            return pin.SE3(self._kernel.last_pose())
+        return self.data.oMf[self._fid].copy()
+
+    def last_jacobian(self) -> np.ndarray:
+        """The world-aligned tool Jacobian (6, nv) [m/rad, rad/rad] of all the model's joints
+        at the configuration of the last :meth:`update` (unweighted, a copy)."""
+        if self._last_compiled:
+            return self._kernel.last_jacobian()
+        return pin.getFrameJacobian(self.model, self.data, self._fid, _LWA)
+
     def reset(self) -> None:
         """Forget the history (the count of updates with an irreducible task error)."""
         self._persist = 0
@@ -755,6 +798,11 @@ class JacobianGuidance:
                 and _isfinite(sum(q.tolist()) + sum(dq.tolist()))):  # fmt: skip
             q, dq = self._check_q(q, "q", "rad"), self._check_q(dq, "dq", "rad/s")
         p_d, R_d, v_d, w_d, a_d, dw_d = _sample_fields(sample)
+        if self._kernel is not None and base_velocity is None and base_acceleration is None:
+            result = self._update_compiled(q, dq, sample, p_d, R_d, v_d, w_d, a_d, dw_d)
+            if result is not None:
+                return result
+        self._last_compiled = False
         if self._base_idx is None and base_velocity is None:
             qf, vf = q, dq
         else:
@@ -771,6 +819,37 @@ class JacobianGuidance:
         if self._base_idx is not None and self.sample_rates == "world":
             self._cancel_base(Jf, Bt, base_acceleration)
         return self._finish(q, J, Bt, pl, flags)
+
+    def _update_compiled(self, q, dq, sample, p_d, R_d, v_d, w_d, a_d, dw_d) -> GuidanceResult | None:
+        """:meth:`update` in the compiled kernel; None when the Python code must take over (a
+        joint predicted out of its limits with ``limits="redirect"``)."""
+        X = np.empty(self._X_shape)
+        e_x = np.empty(6)
+        info = self._info
+        fl = self._kernel.update(q, dq, p_d, R_d, v_d, w_d, a_d, dw_d, X, e_x, info)
+        if fl & _K_NONFINITE:
+            _sample_fields(sample, full=True)  # raises, naming the field
+            raise NonFiniteError("sample: overflow in the task error or rates")
+        if fl & _K_REDIRECT:
+            return None
+        self._last_compiled = True
+        info = self._info.tolist()
+        return self._result_from_kernel(fl, X, e_x, info, self._reach_decision(info[3], p_d.tolist()))
+
+    def _result_from_kernel(self, fl: int, X: np.ndarray, e_x: np.ndarray, info: list[float],
+                            unreachable: bool) -> GuidanceResult:  # fmt: skip
+        """The :class:`GuidanceResult` of a compiled update (flags, X = [e_θ, q̇_d, q̈_d], task
+        error, [σ_min, λ, √det G, residual], the UNREACHABLE decision)."""
+        sigma, lam, manip, residual = info
+        flags = fl & 0xFF
+        limited: tuple[str, ...] = ()
+        mask = fl >> _K_SHIFT
+        if mask:
+            limited = tuple(name for j, name in enumerate(self.joint_names) if mask >> j & 1)
+        if unreachable:
+            flags |= _UNREACHABLE
+        return GuidanceResult(X[:, 0], X[:, 1], X[:, 2], e_x, manip, sigma, lam, _STATUS[flags], limited,
+                              residual)  # fmt: skip
 
     def _rhs(self, pl, v_d, w_d, a_d, dw_d, p, e_R, sample) -> np.ndarray:
         """Rows ``[x_d − x; ẋ_d; ẍ_d − J̇q̇]`` (3, 6); checks that the sample was finite.
@@ -911,21 +990,26 @@ class JacobianGuidance:
     def _reachability(self, J, b, e_q, pl) -> tuple[float, bool]:
         """Residual of the step and the UNREACHABLE decision (module docstring); ``pl``: the
         target position as a list [m]."""
+        residual = 0.0
+        if b.dot(b) >= self.reach_tolerance**2:
+            r = b - J.dot(e_q)
+            residual = math.sqrt(r.dot(r))
+        return residual, self._reach_decision(residual, pl)
+
+    def _reach_decision(self, residual: float, pl: list[float]) -> bool:
+        """UNREACHABLE from the shoulder distance and the persistence of ``residual``; reports it
+        as ``on_unreachable`` says."""
         distance, far = math.nan, False
         if self._shoulder is not None:
             x, y, z = pl
             c = self._shoulder
             distance = math.sqrt((x - c[0]) ** 2 + (y - c[1]) ** 2 + (z - c[2]) ** 2)
             far = distance > self.reach
-        residual = 0.0
-        if b.dot(b) >= self.reach_tolerance**2:
-            r = b - J.dot(e_q)
-            residual = math.sqrt(r.dot(r))
         self._persist = self._persist + 1 if residual >= self.reach_tolerance else 0
         unreachable = far or self._persist >= self.reach_persist
         if unreachable and self.on_unreachable != "status":
             self._report(distance, residual, far)
-        return residual, unreachable
+        return unreachable
 
     def _report(self, distance: float, residual: float, far: bool) -> None:
         if far:

@@ -147,7 +147,7 @@ class _Problem:
 
     def world_pose(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """Tool pose in the world from the guidance's last FK (B → world for a moving base)."""
-        M = self.g.data.oMf[self.g.frame_id]
+        M = self.g.last_tool_pose()
         if not self.moving:
             return M.translation.copy(), M.rotation.copy(), None
         pose = self.base.base_pose(t)
@@ -318,7 +318,7 @@ class _Logger:
         s = problem.world_sample(t)
         self.p_d[k], self.R_d[k] = s.p, s.R
         g_ = problem.g
-        Jf = pin.getFrameJacobian(g_.model, g_.data, g_.frame_id, _LWA)[:, g_.v_indices]
+        Jf = g_.last_jacobian()[:, g_.v_indices]
         if pose is not None:  # B → world axes
             c, sn = math.cos(pose[2]), math.sin(pose[2])
             Rb = np.array([[c, -sn, 0.0], [sn, c, 0.0], [0.0, 0.0, 1.0]])

@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from control import fastpath
 from youbot_model.conventions import ARM_JOINTS, FINGER_JOINTS, TOOL_FRAME, pose
 from youbot_model.description import load_urdf
 from youbot_model.exceptions import (
@@ -427,6 +428,7 @@ class PinocchioPlant(Plant):
         friction_scale: float = 1.0,
         tool_frame: str = TOOL_FRAME,
         max_newton: int = 8,
+        fast: bool = True,
     ):
         """
         Args:
@@ -439,6 +441,9 @@ class PinocchioPlant(Plant):
             friction_scale: factor on ``d`` and ``f`` (0: friction-free).
             tool_frame: frame of :meth:`tool_pose` and :meth:`tool_velocity`.
             max_newton: cap on the Newton iterations of a substep at the kink of ``tanh``.
+            fast: integrate in the compiled kernel (:mod:`control.fastpath`) when it is
+                available, ``q ∈ ℝⁿ`` and no external wrench is applied (the same arithmetic);
+                False: always the Python code.
         """
         model, _ = _pin_robot(robot_or_model)
         super().__init__(model, tool_frame, friction_scale)
@@ -458,6 +463,9 @@ class PinocchioPlant(Plant):
         self._data = self._model.createData()
         self._arm0 = self._nominal.armature.copy()
         self._h_coef = -1.0
+        self._kernel = None
+        if fast and self._euclid and fastpath.available() and fastpath.unsupported_joint(model) is None:
+            self._kernel = fastpath.ext.PlantKernel(fastpath.model_spec(self._model), self._w, max_newton)
         self._update_truth()
         q0 = _default_q(model)
         self._set_state(q0, np.zeros(self.nv))
@@ -482,8 +490,16 @@ class PinocchioPlant(Plant):
         return np.array(self._v)
 
     def _set_state(self, q: np.ndarray, dq: np.ndarray) -> None:
+        if self._kernel is not None:  # the kernel's state: float64 arrays
+            self._q, self._v, self._a = q.astype(np.float64), dq.astype(np.float64), np.zeros(self.nv)
+            return
         self._q, self._v = q.tolist(), dq.tolist()
         self._a = [0.0] * self.nv  # acceleration of the previous substep (midpoint predictor)
+
+    @property
+    def compiled(self) -> bool:
+        """Whether :meth:`step` integrates in the compiled kernel (without external wrenches)."""
+        return self._kernel is not None
 
     def _externals_changed(self) -> None:
         pass
@@ -502,6 +518,9 @@ class PinocchioPlant(Plant):
         self._mode = 2 if np.any(self._f > 0.0) else (1 if np.any(self._d > 0.0) else 0)
         self._h_coef = -1.0  # recompute the coefficients for the next substep length
         model.armature = self._arm0
+        if self._kernel is not None:
+            pi = np.array([truth.inertias[j].toDynamicParameters() for j in range(1, truth.njoints)])
+            self._kernel.set_truth(pi, self._d, self._f, self._arm0)
 
     def _coefficients(self, h: float) -> None:
         """Per-substep-length constants: armature ``h ∂F/∂q̇ = c0 − c1 tanh²`` (cheap, as a
@@ -519,12 +538,21 @@ class PinocchioPlant(Plant):
         if h != self._h_coef:
             self._coefficients(h)
         tau_tot = tau + self._tau_ext if self._has_tau_ext else tau
+        if self._kernel is not None and not self._wrenches:
+            q, v, a = np.empty(self.nv), np.empty(self.nv), np.empty(self.nv)
+            if self._kernel.advance(self._q, self._v, self._a, tau_tot, n, h, q, v, a):
+                raise NonFiniteError(f"the plant state became non-finite over the step (tau = {tau}); "
+                                     "state kept")  # fmt: skip
+            self._q, self._v, self._a = q, v, a
+            return
         if self._scalar:
             q, v, a = self._advance_scalar(tau_tot, n, h)
         else:
             q, v, a = self._advance_vector(tau_tot, n, h)
         if not (_isfinite(sum(v)) and _isfinite(sum(q))):
             raise NonFiniteError(f"the plant state became non-finite over the step (tau = {tau}); state kept")
+        if self._kernel is not None:  # back to the kernel's array state
+            q, v, a = (np.array(x, dtype=np.float64) for x in (q, v, a))
         self._q, self._v, self._a = q, v, a
 
     def _advance_scalar(self, tau: np.ndarray, n: int, h: float) -> tuple[list, list, list]:
@@ -557,7 +585,7 @@ class PinocchioPlant(Plant):
                     te_b[j] = tj - cj[0] * vj
             a = aba(model, data, qm_b, vm_b, te_b).tolist()
             vn = [x + h * y for x, y in zip(v, a, strict=True)]
-            if mode == 2 and any(
+            if mode == 2 and _isfinite(sum(vn)) and any(  # (non-finite: refused by _advance)
                 (x * y < 0.0 and abs(y) > w) or (abs(y - x) > w2 and min(abs(x), abs(y)) < w3)
                 for x, y in zip(v, vn, strict=True)
             ):  # a velocity crossed, entered or left the kink of tanh: re-solve by Newton
@@ -586,7 +614,7 @@ class PinocchioPlant(Plant):
                 model.armature = c0 - c1 * (t * t)
                 a = aba(model, data, qm, vm, tt - d * v - f * t)
                 vn = v + h * a
-                if np.any(
+                if np.isfinite(vn).all() and np.any(
                     ((v * vn < 0.0) & (np.abs(vn) > w))
                     | ((np.abs(vn - v) > 0.5 * w) & (np.minimum(np.abs(v), np.abs(vn)) < 3.0 * w))
                 ):

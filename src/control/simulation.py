@@ -285,6 +285,10 @@ def _apply_disturbances(plant, disturbances, t: float) -> None:
                 plant.set_external_torque(np.asarray(d.torque, dtype=np.float64))
 
 
+#: the rows of AdaptiveController.last_subnet_torques
+_SUBNET_ORDER = ("inertia", "coriolis", "gravity", "friction", "feedback")
+
+
 class _Logger:
     """Preallocated log arrays.
 
@@ -313,6 +317,8 @@ class _Logger:
         self._fk_d = np.zeros(n, dtype=bool)  # rows whose desired pose is the FK of q_d
         self._plant_poses = callable(getattr(plant, "tool_poses", None))
         self._plant = plant
+        self._subnet_rows = getattr(controller, "last_subnet_torques", None)
+        self._sub_all: np.ndarray | None = None
 
     def record(self, k, t, plant, q, dq, q_d, dq_d, ddq_d, tau, status, cart, controller) -> None:
         if self._weights and k % self.w_every == 0:
@@ -332,14 +338,21 @@ class _Logger:
         else:
             self._fk_d[i] = True
         self._status[i] = status
-        info = getattr(controller, "info", None)
-        if info is not None and info.subnets:
-            sub = self.sub
-            for name, v in info.subnets.items():
-                arr = sub.get(name)
-                if arr is None:
-                    arr = sub[name] = np.full((self.n, len(v)), np.nan)
-                arr[i] = v
+        rows = self._subnet_rows() if self._subnet_rows is not None else None
+        if rows is not None:  # AdaptiveController: the (5, nv) rows in one assignment
+            if self._sub_all is None:
+                self._sub_all = np.full((self.n, *rows.shape), np.nan)
+                self.sub.update({name: self._sub_all[:, j] for j, name in enumerate(_SUBNET_ORDER)})
+            self._sub_all[i] = rows
+        elif self._subnet_rows is None:
+            info = getattr(controller, "info", None)
+            if info is not None and info.subnets:
+                sub = self.sub
+                for name, v in info.subnets.items():
+                    arr = sub.get(name)
+                    if arr is None:
+                        arr = sub[name] = np.full((self.n, len(v)), np.nan)
+                    arr[i] = v
         self.i += 1
 
     def _tool_model(self, plant):

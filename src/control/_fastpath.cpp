@@ -1,0 +1,869 @@
+// Compiled hot path of the control loop (issue 7): the same arithmetic as the Python
+// implementations in control/adaptive.py, control/guidance.py and control/plants.py, on
+// Pinocchio's C++ templates (header-only, the headers of the installed `pin` wheel), one call
+// per control period instead of dozens of Python/numpy calls.
+//
+// The Python classes own the options, the checks and the errors; these kernels only compute.
+// Every kernel receives its Pinocchio model as Pinocchio's own text serialisation
+// (pinocchio.Model.saveToString), so the C++ side holds exactly the Python model.
+// The tests compare each kernel with the Python path it replaces (tests/test_fastpath.py).
+
+#include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/regressor.hpp>
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/spatial.hpp>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+#include <pybind11/eigen.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <string>
+#include <tuple>
+#include <vector>
+
+namespace py = pybind11;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using CVec = Eigen::Ref<const VectorXd>;
+using MVec = Eigen::Ref<VectorXd>;
+using MRows = Eigen::Ref<RowMat>;
+using CMat3 = Eigen::Ref<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>;
+using pinocchio::Data;
+using pinocchio::Model;
+
+namespace {
+
+// A Pinocchio model from its description, as control/fastpath.py:model_spec writes it: per joint
+// (in order 1..njoints−1) its parent, type code, axis, placement in the parent joint [R | t] and
+// inertia as Pinocchio's 10 dynamic parameters; the armature, the gravity [m/s²] and one frame
+// (parent joint, placement).  Every multibody algorithm below then runs on the same numbers as
+// the Python model.  Type codes: 0..2 revolute X, Y, Z; 3..5 prismatic X, Y, Z; 6 revolute
+// about `axis`; 7 prismatic along `axis`.
+struct Built {
+  Model model;
+  pinocchio::FrameIndex frame;
+};
+
+pinocchio::SE3 placement(const RowMat &P, Eigen::Index i) {
+  Eigen::Matrix3d R;
+  R << P(i, 0), P(i, 1), P(i, 2), P(i, 3), P(i, 4), P(i, 5), P(i, 6), P(i, 7), P(i, 8);
+  return pinocchio::SE3(R, Eigen::Vector3d(P(i, 9), P(i, 10), P(i, 11)));
+}
+
+Built build_model(const std::vector<int> &parents, const std::vector<int> &types, const RowMat &axes,
+                  const RowMat &placements, const RowMat &inertias, const VectorXd &armature,
+                  const VectorXd &gravity, int frame_parent, const RowMat &frame_placement) {
+  const auto nj = static_cast<Eigen::Index>(parents.size());
+  if (static_cast<Eigen::Index>(types.size()) != nj || axes.rows() != nj || axes.cols() != 3 ||
+      placements.rows() != nj || placements.cols() != 12 || inertias.rows() != nj || inertias.cols() != 10 ||
+      armature.size() != nj || gravity.size() != 3 || frame_placement.rows() != 1 || frame_placement.cols() != 12)
+    throw py::value_error("model spec: inconsistent sizes");
+  Built b;
+  Model &m = b.model;
+  for (Eigen::Index i = 0; i < nj; ++i) {
+    const auto parent = static_cast<pinocchio::JointIndex>(parents[i]);
+    if (parents[i] < 0 || parents[i] > i) throw py::value_error("model spec: bad parent index");
+    const Eigen::Vector3d axis = axes.row(i).transpose();
+    const std::string name = "j" + std::to_string(i + 1);
+    const pinocchio::SE3 M = placement(placements, i);
+    pinocchio::JointModel jm;
+    switch (types[i]) {
+      case 0: jm = pinocchio::JointModelRX(); break;
+      case 1: jm = pinocchio::JointModelRY(); break;
+      case 2: jm = pinocchio::JointModelRZ(); break;
+      case 3: jm = pinocchio::JointModelPX(); break;
+      case 4: jm = pinocchio::JointModelPY(); break;
+      case 5: jm = pinocchio::JointModelPZ(); break;
+      case 6: jm = pinocchio::JointModelRevoluteUnaligned(axis); break;
+      case 7: jm = pinocchio::JointModelPrismaticUnaligned(axis); break;
+      default: throw py::value_error("model spec: unknown joint type code " + std::to_string(types[i]));
+    }
+    const auto id = m.addJoint(parent, jm, M, name);
+    const pinocchio::Inertia::Vector10 pi = inertias.row(i).transpose();
+    m.inertias[id] = pinocchio::Inertia::FromDynamicParameters(pi);
+  }
+  if (m.nv != armature.size()) throw py::value_error("model spec: one degree of freedom per joint expected");
+  m.armature = armature;
+  m.gravity.linear(gravity);
+  if (frame_parent < 0 || frame_parent > nj) throw py::value_error("model spec: bad frame parent");
+  b.frame = m.addFrame(pinocchio::Frame("tool", static_cast<pinocchio::JointIndex>(frame_parent), 0,
+                                        placement(frame_placement, 0), pinocchio::OP_FRAME));
+  return b;
+}
+
+// the model spec as one Python tuple (parents, types, axes, placements, inertias, armature,
+// gravity, frame parent, frame placement)
+using Spec = std::tuple<std::vector<int>, std::vector<int>, RowMat, RowMat, RowMat, VectorXd, VectorXd, int, RowMat>;
+
+Built build(const Spec &s) {
+  return build_model(std::get<0>(s), std::get<1>(s), std::get<2>(s), std::get<3>(s), std::get<4>(s),
+                     std::get<5>(s), std::get<6>(s), std::get<7>(s), std::get<8>(s));
+}
+
+using RefC = Eigen::Ref<const VectorXd>;  // the argument type of libpinocchio's instantiations
+
+// ---------------------------------------------------------------------------------------------
+// numpy arrays without conversion: the kernels take the loop's arrays as they come (any stride),
+// read through a Map; anything else (wrong type, dtype or length) is a TypeError naming it.  The
+// Python callers check values and shapes first, so this is a guard, not the user-facing check.
+// ---------------------------------------------------------------------------------------------
+
+using VMap = Eigen::Map<const VectorXd, 0, Eigen::InnerStride<>>;
+using MVMap = Eigen::Map<VectorXd, 0, Eigen::InnerStride<>>;
+using M3Map = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>, 0, Eigen::Stride<Eigen::Dynamic, Eigen::Dynamic>>;
+
+py::detail::PyArray_Proxy *float64_array(py::handle h, int nd, const char *name) {
+  const auto &api = py::detail::npy_api::get();
+  if (!api.PyArray_Check_(h.ptr())) throw py::type_error(std::string(name) + ": expected a numpy array");
+  auto *a = py::detail::array_proxy(h.ptr());
+  if (py::detail::array_descriptor_proxy(a->descr)->type_num != py::detail::npy_api::NPY_DOUBLE_ || a->nd != nd)
+    throw py::type_error(std::string(name) + ": expected a float64 array of " + std::to_string(nd) + " dimension(s)");
+  return a;
+}
+
+VMap vec(py::handle h, Eigen::Index n, const char *name) {
+  auto *a = float64_array(h, 1, name);
+  if (a->dimensions[0] != n)
+    throw py::value_error(std::string(name) + ": expected " + std::to_string(n) + " values, got " +
+                          std::to_string(a->dimensions[0]));
+  return VMap(reinterpret_cast<const double *>(a->data), n, Eigen::InnerStride<>(a->strides[0] / 8));
+}
+
+MVMap out_vec(py::handle h, Eigen::Index n, const char *name) {
+  auto *a = float64_array(h, 1, name);
+  if (a->dimensions[0] != n || !(a->flags & py::detail::npy_api::NPY_ARRAY_WRITEABLE_))
+    throw py::value_error(std::string(name) + ": expected a writable array of " + std::to_string(n) + " values");
+  return MVMap(reinterpret_cast<double *>(a->data), n, Eigen::InnerStride<>(a->strides[0] / 8));
+}
+
+Eigen::Map<RowMat> out_rows(py::handle h, Eigen::Index rows, Eigen::Index cols, const char *name) {
+  auto *a = float64_array(h, 2, name);
+  if (a->dimensions[0] != rows || a->dimensions[1] != cols || !(a->flags & py::detail::npy_api::NPY_ARRAY_C_CONTIGUOUS_) ||
+      !(a->flags & py::detail::npy_api::NPY_ARRAY_WRITEABLE_))
+    throw py::value_error(std::string(name) + ": expected a writable C-contiguous (" + std::to_string(rows) + ", " +
+                          std::to_string(cols) + ") array");
+  return Eigen::Map<RowMat>(reinterpret_cast<double *>(a->data), rows, cols);
+}
+
+M3Map mat3(py::handle h, const char *name) {
+  auto *a = float64_array(h, 2, name);
+  if (a->dimensions[0] != 3 || a->dimensions[1] != 3) throw py::value_error(std::string(name) + ": expected 3 x 3");
+  return M3Map(reinterpret_cast<const double *>(a->data), 3, 3,
+               Eigen::Stride<Eigen::Dynamic, Eigen::Dynamic>(a->strides[0] / 8, a->strides[1] / 8));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The Slotine–Li regressor in one backward pass
+//
+// Pinocchio's joint torque regressor Y(q, v, a) (= M a + C(v) v + g, Christoffel C) is, per
+// body i, the body regressor B(v_i, a_i − g_i) projected onto the joints that carry body i.  The
+// projection is linear in B, so the polarised Slotine–Li combination of dynamics._slotine_li,
+// Y = 2 Y(q, (q̇ + q̇_r)/√8, q̈_r) − Y(q, (q̇ − q̇_r)/2, q̈_r), needs two forward passes (cheap, per
+// joint) but only one backward projection (O(n²) 6 × 10 actions: most of a regressor's cost) of
+// B_i = 2 B(v1_i, a1_i) − B(v2_i, a2_i).  The subnet torques of thesis eqs. (61)–(63) then follow
+// from body wrenches B_part,i π_i and an RNEA-like backward pass of 6-vectors.  Checked against
+// pinocchio.computeJointTorqueRegressor in tests/test_fastpath.py.
+// ---------------------------------------------------------------------------------------------
+
+using Body = Eigen::Matrix<double, 6, 10>;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+
+class SlotineLi {
+ public:
+  explicit SlotineLi(const Model &m) : n_(m.nv), nb_(m.njoints - 1) {
+    S_.resize(nb_);
+    idx_.resize(nb_);
+    B_.resize(nb_);
+    V_.resize(nb_);
+    A_.resize(nb_);
+    BG_.resize(nb_);
+    BM_.resize(nb_);
+    vb_.setZero(n_);
+    z_.setZero(n_);
+    for (Eigen::Index i = 0; i < nb_; ++i) {
+      const auto j = static_cast<pinocchio::JointIndex>(i + 1);
+      if (m.joints[j].nv() != 1) throw py::value_error("the kernels need one degree of freedom per joint");
+      idx_[i] = m.joints[j].idx_v();
+      // the motion subspace of a 1-DoF joint is one constant 6-vector in its frame [v; ω]
+      pinocchio::Data d(m);
+      VectorXd q = pinocchio::neutral(m), v = VectorXd::Zero(m.nv);
+      v[idx_[i]] = 1.0;
+      pinocchio::forwardKinematics(m, d, RefC(q), RefC(v));
+      Vec6 s = d.v[j].toVector();
+      if (m.parents[j] > 0) s -= d.liMi[j].actInv(d.v[m.parents[j]]).toVector();
+      S_[i] = s;
+    }
+  }
+
+  // Y (n × 10 nb) with Y π = M(q) q̈_r + C(q, q̇) q̇_r + g(q); data.liMi left at q.
+  // With `parts`, also the body regressors of the gravity and inertia subnets (BG_, BM_).
+  void regressor(const Model &m, Data &d, const VectorXd &q, const VectorXd &dq, const VectorXd &dqr,
+                 const VectorXd &ddqr, MatrixXd &Y, bool parts) {
+    pinocchio::forwardKinematics(m, d, RefC(q));  // the placements liMi, once
+    vb_ = (dq + dqr) * (1.0 / std::sqrt(8.0));
+    motions(m, d, vb_, ddqr);
+    for (Eigen::Index i = 0; i < nb_; ++i) pinocchio::bodyRegressor(V_[i], A_[i], B_[i]);
+    for (Eigen::Index i = 0; i < nb_; ++i) B_[i] *= 2.0;
+    vb_ = (dq - dqr) * 0.5;
+    motions(m, d, vb_, ddqr);
+    for (Eigen::Index i = 0; i < nb_; ++i) {
+      pinocchio::bodyRegressor(V_[i], A_[i], F_);
+      B_[i] -= F_;
+    }
+    if (parts) {  // q̇ = 0: Y(q, 0, q̈_r) = Y_M + Y_G, Y(q, 0, 0) = Y_G
+      motions(m, d, z_, ddqr);
+      for (Eigen::Index i = 0; i < nb_; ++i) pinocchio::bodyRegressor(V_[i], A_[i], BM_[i]);
+      motions(m, d, z_, z_);
+      for (Eigen::Index i = 0; i < nb_; ++i) {
+        pinocchio::bodyRegressor(V_[i], A_[i], BG_[i]);
+        BM_[i] -= BG_[i];
+      }
+    }
+    project(m, d, Y);
+  }
+
+  // the torques of body wrenches f_i = B_i π_i (RNEA's backward pass): which = 0 gravity (BG),
+  // 1 inertia (BM), 2 Coriolis (B − BM − BG)
+  void part_torque(const Model &m, const Data &d, int which, const Eigen::Ref<const VectorXd> &pi,
+                   Eigen::Ref<VectorXd> tau) {
+    f_.resize(nb_);
+    for (Eigen::Index i = 0; i < nb_; ++i) {
+      const auto p = pi.segment<10>(10 * i);
+      if (which == 0)
+        f_[i] = BG_[i] * p;
+      else if (which == 1)
+        f_[i] = BM_[i] * p;
+      else
+        f_[i] = (B_[i] - BM_[i] - BG_[i]) * p;
+    }
+    for (Eigen::Index i = nb_ - 1; i >= 0; --i) {
+      const auto j = static_cast<pinocchio::JointIndex>(i + 1);
+      tau[idx_[i]] = S_[i].dot(f_[i]);
+      if (m.parents[j] > 0) {
+        const pinocchio::SE3 &M = d.liMi[j];
+        const Eigen::Vector3d fl = M.rotation() * f_[i].head<3>();
+        f_[m.parents[j] - 1].head<3>() += fl;
+        f_[m.parents[j] - 1].tail<3>() += M.rotation() * f_[i].tail<3>() + M.translation().cross(fl);
+      }
+    }
+  }
+
+ private:
+  // body velocities V_i and accelerations A_i (gravity included: A_0 = −g, as in Pinocchio's
+  // regressor) for joint velocities v and accelerations a, on the placements liMi of d:
+  // V_i = X_i←p V_p + S_i v_i, A_i = X_i←p A_p + S_i a_i + V_i × S_i v_i (1-DoF joints: c_i = 0;
+  // pinocchio::forwardKinematics's second step, without recomputing the placements)
+  void motions(const Model &m, const Data &d, const VectorXd &v, const VectorXd &a) {
+    const pinocchio::Motion g0(-m.gravity.linear(), Eigen::Vector3d::Zero());
+    for (Eigen::Index i = 0; i < nb_; ++i) {
+      const auto j = static_cast<pinocchio::JointIndex>(i + 1);
+      const auto p = m.parents[j];
+      const pinocchio::Motion vj(S_[i] * v[idx_[i]]);
+      if (p > 0) {
+        V_[i] = d.liMi[j].actInv(V_[p - 1]) + vj;
+        A_[i] = d.liMi[j].actInv(A_[p - 1]);
+      } else {
+        V_[i] = vj;
+        A_[i] = d.liMi[j].actInv(g0);
+      }
+      A_[i] += pinocchio::Motion(S_[i] * a[idx_[i]]) + (V_[i] ^ vj);
+    }
+  }
+
+  // Y[:, 10 i : 10 i + 10] rows of the joints carrying body i: S_jᵀ (X_j←i B_i)
+  void project(const Model &m, const Data &d, MatrixXd &Y) {
+    Y.setZero(n_, 10 * nb_);
+    for (Eigen::Index i = 0; i < nb_; ++i) {
+      F_ = B_[i];
+      for (auto j = static_cast<pinocchio::JointIndex>(i + 1); j > 0; j = m.parents[j]) {
+        const Eigen::Index k = static_cast<Eigen::Index>(j) - 1;
+        Y.block<1, 10>(idx_[k], 10 * i).noalias() = S_[k].transpose() * F_;
+        if (m.parents[j] > 0) {
+          const pinocchio::SE3 &M = d.liMi[j];
+          Fl_.noalias() = M.rotation() * F_.topRows<3>();
+          Fa_.noalias() = M.rotation() * F_.bottomRows<3>();
+          Fa_.noalias() += pinocchio::skew(M.translation()) * Fl_;
+          F_.topRows<3>() = Fl_;
+          F_.bottomRows<3>() = Fa_;
+        }
+      }
+    }
+  }
+
+  Eigen::Index n_, nb_;
+  std::vector<Vec6> S_;
+  std::vector<Eigen::Index> idx_;
+  std::vector<Body> B_, BG_, BM_;
+  std::vector<pinocchio::Motion> V_, A_;
+  std::vector<Vec6> f_;
+  Body F_;
+  Eigen::Matrix<double, 3, 10> Fl_, Fa_;
+  VectorXd vb_, z_;
+};
+
+void check_size(Eigen::Index got, Eigen::Index expected, const char *name) {
+  if (got != expected)
+    throw py::value_error(std::string(name) + ": expected " + std::to_string(expected) + " values, got " +
+                          std::to_string(got));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Adaptive torque control (control/adaptive.py: AdaptiveController.torque and _update)
+// ---------------------------------------------------------------------------------------------
+
+constexpr int NONFINITE = 1 << 0;
+constexpr int SATURATED = 1 << 1;
+
+class AdaptiveKernel {
+ public:
+  AdaptiveKernel(const Spec &model, const Spec &gain_model, bool shared, bool record, double lam, double kv,
+                 double width, double kappa, bool adapt, bool project, bool saturate, const VectorXd &gamma,
+                 const VectorXd &lo, const VectorXd &hi, const VectorXd &limit)
+      : model_(build(model).model), gain_model_(build(gain_model).model), data_(model_),
+        gain_data_(gain_model_), sl_(model_), n_(model_.nv), p_(10 * (model_.njoints - 1)), shared_(shared),
+        record_(record), lam_(lam), kv_(kv), width_(width), kappa_(kappa), adapt_(adapt),
+        project_(project), saturate_(saturate), gamma_(gamma), lo_(lo), hi_(hi), limit_(limit) {
+    if (gain_model_.nv != n_) throw py::value_error("gain model: joint count differs from the model");
+    nw_ = (shared_ ? p_ : 3 * p_) + 2 * n_;
+    check_size(gamma_.size(), nw_, "gamma");
+    check_size(lo_.size(), nw_, "lo");
+    check_size(hi_.size(), nw_, "hi");
+    check_size(limit_.size(), n_, "limit");
+    Y_.setZero(n_, p_);
+    YM_ = YC_ = YG_ = Y_;
+    Kv_.setZero(n_, n_);
+    for (VectorXd *v : {&q_, &dq_, &qd_, &dqd_, &ddqd_, &e_, &de_, &r_, &dqr_, &ddqr_, &sgn_, &tm_, &tf_, &tfb_,
+                        &dem_, &tau_, &ru_, &vb_, &z_, &sat_})
+      v->setZero(n_);
+    grad_.setZero(nw_);
+    buf_.setZero(nw_);
+    dtg_ = gamma_;
+  }
+
+  int rows() const { return record_ ? 11 : 6; }
+  int n_weights() const { return static_cast<int>(nw_); }
+
+  // One control period (Python: AdaptiveController.torque): reads q, q̇, q_d, q̇_d, q̈_d, writes
+  // e, ė, r, τ, demand, saturated (and the subnet torques) into the rows of `out`, updates the
+  // weights `w` in place; returns NONFINITE | SATURATED flags.
+  int step(py::handle q, py::handle dq, py::handle q_d, py::handle dq_d, py::handle ddq_d, double dt,
+           py::handle w, py::handle out) {
+    q_ = vec(q, n_, "q");
+    dq_ = vec(dq, n_, "dq");
+    qd_ = vec(q_d, n_, "q_d");
+    dqd_ = vec(dq_d, n_, "dq_d");
+    ddqd_ = vec(ddq_d, n_, "ddq_d");
+    auto W = out_vec(w, nw_, "weights");
+    auto O = out_rows(out, rows(), n_, "out");
+    return compute(dt, W, O);
+  }
+
+  // the same from vectors already in the kernel (the Cartesian step: q_d = q + e_θ from guidance)
+  int step_from(const VectorXd &q, const VectorXd &dq, const VectorXd &q_d, const VectorXd &dq_d,
+                const VectorXd &ddq_d, double dt, MVMap &W, Eigen::Map<RowMat> &O) {
+    q_ = q;
+    dq_ = dq;
+    qd_ = q_d;
+    dqd_ = dq_d;
+    ddqd_ = ddq_d;
+    return compute(dt, W, O);
+  }
+
+  Eigen::Index nv() const { return n_; }
+  Eigen::Index nw() const { return nw_; }
+
+ private:
+  int compute(double dt, MVMap &w, Eigen::Map<RowMat> &out) {
+    // a non-finite input does not always reach the torque: refuse it before anything is computed
+    if (!(q_.allFinite() && dq_.allFinite() && qd_.allFinite() && dqd_.allFinite() && ddqd_.allFinite()))
+      return NONFINITE;
+    // K_v = k M̂(q) from the controller's gain model (crba fills the upper triangle)
+    pinocchio::crba(gain_model_, gain_data_, RefC(q_));
+    Kv_.triangularView<Eigen::Upper>() = gain_data_.M.triangularView<Eigen::Upper>();
+    Kv_.triangularView<Eigen::StrictlyLower>() = gain_data_.M.transpose().triangularView<Eigen::StrictlyLower>();
+    Kv_ *= kv_;
+    // thesis eq. (43): e, ė, r = Λe + ė, q̇_r = q̇_d + Λe, q̈_r = q̈_d + Λė
+    e_ = qd_ - q_;
+    de_ = dqd_ - dq_;
+    r_ = lam_ * e_ + de_;
+    dqr_ = dqd_ + lam_ * e_;
+    ddqr_ = lam_ * de_ + ddqd_;
+    sgn_ = (dqd_ / width_).array().tanh();
+    const auto wp = w.head(p_);
+    const auto wf = w.tail(2 * n_);
+    if (shared_) {  // one backward pass (SlotineLi), the subnet parts from body wrenches
+      sl_.regressor(model_, data_, q_, dq_, dqr_, ddqr_, Y_, record_);
+      tm_.noalias() = Y_ * wp;
+    } else {  // three weight blocks: the three part regressors (dynamics._slotine_li_parts)
+      slotine_li_parts();
+      tm_.noalias() = YM_ * wp;
+      tm_.noalias() += YC_ * w.segment(p_, p_);
+      tm_.noalias() += YG_ * w.segment(2 * p_, p_);
+    }
+    // friction subnet Y_F θ̂_F on the desired velocity (thesis eq. 41), feedback K_v r
+    tf_ = (dqd_.array() * wf.head(n_).array() + sgn_.array() * wf.tail(n_).array()).matrix();
+    tfb_.noalias() = Kv_ * r_;
+    dem_ = tm_ + tf_ + tfb_;  // thesis eq. (49)
+    out.row(0) = e_.transpose();
+    out.row(1) = de_.transpose();
+    out.row(2) = r_.transpose();
+    out.row(4) = dem_.transpose();
+    if (!dem_.allFinite()) return NONFINITE;  // nothing updated: the caller raises
+    int flags = 0;
+    bool any_sat = false;
+    for (Eigen::Index i = 0; i < n_; ++i) {
+      const bool s = std::abs(dem_[i]) > limit_[i];
+      any_sat = any_sat || s;
+      sat_[i] = s ? 1.0 : 0.0;
+      tau_[i] = (s && saturate_) ? std::min(std::max(dem_[i], -limit_[i]), limit_[i]) : dem_[i];
+    }
+    if (any_sat) flags |= SATURATED;
+    out.row(3) = tau_.transpose();
+    out.row(5) = sat_.transpose();
+    if (record_) {
+      if (shared_) {
+        VectorXd part(n_);
+        for (int which = 0; which < 3; ++which) {
+          sl_.part_torque(model_, data_, which, wp, part);
+          out.row(which == 0 ? 8 : (which == 1 ? 6 : 7)) = part.transpose();
+        }
+      } else {
+        out.row(6).noalias() = (YM_ * wp).transpose();
+        out.row(7).noalias() = (YC_ * w.segment(p_, p_)).transpose();
+        out.row(8).noalias() = (YG_ * w.segment(2 * p_, p_)).transpose();
+      }
+      out.row(9) = tf_.transpose();
+      out.row(10) = tfb_.transpose();
+    }
+    if (adapt_) update(w, dt, any_sat);
+    return flags;
+  }
+
+  // Ŵ ← Ŵ + T Γ (φ rᵀ − κ‖r‖Ŵ), then the box projection (thesis eq. 57, App. B); the joints
+  // that saturated are left out of r (no wind-up)
+  void update(MVMap &w, double dt, bool any_sat) {
+    for (Eigen::Index i = 0; i < n_; ++i) ru_[i] = (any_sat && sat_[i] != 0.0) ? 0.0 : r_[i];
+    if (shared_) {
+      grad_.head(p_).noalias() = Y_.transpose() * ru_;
+    } else {
+      grad_.head(p_).noalias() = YM_.transpose() * ru_;
+      grad_.segment(p_, p_).noalias() = YC_.transpose() * ru_;
+      grad_.segment(2 * p_, p_).noalias() = YG_.transpose() * ru_;
+    }
+    grad_.segment(nw_ - 2 * n_, n_) = dqd_.cwiseProduct(ru_);
+    grad_.tail(n_) = sgn_.cwiseProduct(ru_);
+    if (dt != dt_last_) {
+      dtg_ = dt * gamma_;
+      dt_last_ = dt;
+    }
+    buf_ = grad_ - (kappa_ * std::sqrt(ru_.dot(ru_))) * w;
+    w += buf_.cwiseProduct(dtg_);
+    if (project_) w = w.cwiseMax(lo_).cwiseMin(hi_);
+  }
+
+  // Y_G = Y(q, 0, 0), Y_M = Y(q, 0, q̈_r) − Y_G, Y_C by polarisation (dynamics._slotine_li_parts)
+  void slotine_li_parts() {
+    YG_ = pinocchio::computeJointTorqueRegressor(model_, data_, q_, z_, z_);
+    YM_ = pinocchio::computeJointTorqueRegressor(model_, data_, q_, z_, ddqr_);
+    YM_ -= YG_;
+    vb_ = (dq_ + dqr_) * 0.5;
+    YC_ = pinocchio::computeJointTorqueRegressor(model_, data_, q_, vb_, z_);
+    vb_ = (dq_ - dqr_) * 0.5;
+    YC_ -= pinocchio::computeJointTorqueRegressor(model_, data_, q_, vb_, z_);
+  }
+
+  Model model_, gain_model_;
+  Data data_, gain_data_;
+  SlotineLi sl_;
+  Eigen::Index n_, p_, nw_ = 0;
+  bool shared_, record_;
+  double lam_, kv_, width_, kappa_;
+  bool adapt_, project_, saturate_;
+  VectorXd gamma_, lo_, hi_, limit_;
+  MatrixXd Y_, YM_, YC_, YG_, Kv_;
+  VectorXd q_, dq_, qd_, dqd_, ddqd_, e_, de_, r_, dqr_, ddqr_, sgn_, tm_, tf_, tfb_, dem_, tau_, ru_, vb_, z_, sat_;
+  VectorXd grad_, buf_, dtg_;
+  double dt_last_ = std::nan("");
+};
+
+// ---------------------------------------------------------------------------------------------
+// Jacobian guidance (control/guidance.py: JacobianGuidance.update, "log" orientation error,
+// every model joint solved)
+// ---------------------------------------------------------------------------------------------
+
+constexpr int G_NEAR_SINGULAR = 1;     // GuidanceStatus.NEAR_SINGULAR
+constexpr int G_JOINT_LIMIT = 2;       // GuidanceStatus.JOINT_LIMIT
+constexpr int G_NONFINITE = 1 << 8;    // the task error or rates are not finite: nothing computed
+constexpr int G_REDIRECT = 1 << 9;     // limits="redirect" and a joint predicted out: Python re-solves
+constexpr int G_MASK_SHIFT = 16;       // bit 16 + j: joint j limited (clamp)
+
+class GuidanceKernel {
+ public:
+  // weighting: 0 none, 1 W (k × 6) on J and the right-hand sides, 2 K (6) on the pose error only;
+  // limit_mode: 0 off, 1 clamp, 2 redirect.
+  GuidanceKernel(const Spec &model, int weighting, const RowMat &W, const VectorXd &K,
+                 double epsilon, double lambda_max, int limit_mode, double horizon, const VectorXd &lo,
+                 const VectorXd &hi, double reach_tolerance)
+      : b_(build(model)), model_(b_.model), data_(b_.model), fid_(b_.frame), n_(b_.model.nv), weighting_(weighting),
+        W_(W), K_(K), eps_(epsilon), lmax_(lambda_max), limit_mode_(limit_mode), h_(horizon), lo_(lo),
+        hi_(hi), tol_(reach_tolerance) {
+    if (n_ > 15) throw py::value_error("at most 15 joints");
+    check_size(lo_.size(), n_, "lo");
+    check_size(hi_.size(), n_, "hi");
+    k_ = weighting_ == 1 ? W_.rows() : 6;
+    if (weighting_ == 1) check_size(W_.cols(), 6, "W columns");
+    if (weighting_ == 2) check_size(K_.size(), 6, "K");
+    tall_ = k_ > n_;
+    const Eigen::Index g = tall_ ? n_ : k_;
+    J6_.setZero(6, n_);
+    Jw_.setZero(k_, n_);
+    B_.setZero(6, 3);
+    Bw_.setZero(k_, 3);
+    G_.setZero(g, g);
+    rhs_.setZero(g, 3);
+    Ysol_.setZero(g, 3);
+    es_ = Eigen::SelfAdjointEigenSolver<MatrixXd>(g);
+    llt_ = Eigen::LLT<MatrixXd>(g);
+    a0_.setZero(n_);
+    q_.setZero(n_);
+    dq_.setZero(n_);
+    res_.setZero(k_);
+  }
+
+  // Writes X = [e_θ, q̇_d, q̈_d] (n × 3), the task error e_x (6) and info = [σ_min, λ, √det G,
+  // residual]; returns status bits | G_NONFINITE | G_REDIRECT | limited mask << G_MASK_SHIFT.
+  int update(py::handle q, py::handle dq, py::handle p_d, py::handle R_d, py::handle v_d, py::handle w_d,
+             py::handle a_d, py::handle dw_d, py::handle X, py::handle e_x, py::handle info) {
+    q_ = vec(q, n_, "q");
+    dq_ = vec(dq, n_, "dq");
+    auto Xo = out_rows(X, n_, 3, "X");
+    auto eo = out_vec(e_x, 6, "e_x");
+    auto io = out_vec(info, 4, "info");
+    return compute(vec(p_d, 3, "sample.p"), mat3(R_d, "sample.R"), vec(v_d, 3, "sample.v"),
+                   vec(w_d, 3, "sample.w"), vec(a_d, 3, "sample.a"), vec(dw_d, 3, "sample.dw"), Xo, eo, io);
+  }
+
+  Eigen::Index nv() const { return n_; }
+  const VectorXd &q() const { return q_; }
+  const VectorXd &dq() const { return dq_; }
+
+  int compute(const VMap &p_d, const M3Map &R_d, const VMap &v_d, const VMap &w_d, const VMap &a_d,
+              const VMap &dw_d, Eigen::Map<RowMat> &X, MVMap &e_x, MVMap &info) {
+    const VectorXd &q = q_;
+    pinocchio::forwardKinematics(model_, data_, RefC(q_), RefC(dq_), RefC(a0_));
+    pinocchio::computeJointJacobians(model_, data_);
+    pinocchio::updateFramePlacement(model_, data_, fid_);
+    J6_.setZero();
+    pinocchio::getFrameJacobian(model_, data_, fid_, pinocchio::LOCAL_WORLD_ALIGNED, J6_);
+    const auto acc = pinocchio::getFrameClassicalAcceleration(model_, data_, fid_, pinocchio::LOCAL_WORLD_ALIGNED);
+    const pinocchio::SE3 &oMf = data_.oMf[fid_];
+    // rows [x_d − x; ẋ_d; ẍ_d − J̇q̇], e_R = log(R_d Rᵀ) (thesis eq. 10 on the relative rotation)
+    const Eigen::Matrix3d Rrel = R_d * oMf.rotation().transpose();
+    B_.col(0).head<3>() = p_d - oMf.translation();
+    B_.col(0).tail<3>() = pinocchio::log3(Rrel);
+    B_.col(1).head<3>() = v_d;
+    B_.col(1).tail<3>() = w_d;
+    B_.col(2).head<3>() = a_d - acc.linear();
+    B_.col(2).tail<3>() = dw_d - acc.angular();
+    if (!B_.allFinite()) return G_NONFINITE;
+    e_x = B_.col(0);
+    if (weighting_ == 1) {
+      Jw_.noalias() = W_ * J6_;
+      Bw_.noalias() = W_ * B_;
+    } else {
+      Jw_ = J6_;
+      Bw_ = B_;
+      if (weighting_ == 2) Bw_.col(0) = K_.cwiseProduct(B_.col(0));
+    }
+    int flags = solve(X, info);
+    if (info[1] > 0.0) flags |= G_NEAR_SINGULAR;
+    if (limit_mode_ != 0) {
+      int mask = 0;
+      for (Eigen::Index j = 0; j < n_; ++j) {
+        const double x = q[j] + X(j, 0) + X(j, 1) * h_;
+        if (x > hi_[j] || x < lo_[j]) mask |= 1 << j;
+      }
+      if (mask && limit_mode_ == 2) return flags | G_REDIRECT;
+      for (Eigen::Index j = 0; j < n_; ++j) {
+        if (!(mask & (1 << j))) continue;
+        const double s = (q[j] + X(j, 0) + X(j, 1) * h_) > hi_[j] ? 1.0 : -1.0;
+        X(j, 0) = std::min(std::max(q[j] + X(j, 0), lo_[j]), hi_[j]) - q[j];
+        if (s * X(j, 1) > 0.0) X(j, 1) = 0.0;
+        if (s * X(j, 2) > 0.0) X(j, 2) = 0.0;
+      }
+      if (mask) flags |= G_JOINT_LIMIT | (mask << G_MASK_SHIFT);
+    }
+    // the task error the step cannot remove, |W(x_d − x) − WJ e_θ| (0 below the tolerance)
+    double residual = 0.0;
+    if (Bw_.col(0).squaredNorm() >= tol_ * tol_) {
+      res_ = Bw_.col(0);
+      res_.noalias() -= Jw_ * X.col(0);
+      residual = res_.norm();
+    }
+    info[3] = residual;
+    return flags;
+  }
+
+ // the tool pose (4 × 4, reference frame) and the world-aligned tool Jacobian (6 × nv) of the
+ // last update, for callers that log them (what the Python code leaves in its pinocchio.Data)
+  RowMat last_pose() const {
+    RowMat T = RowMat::Identity(4, 4);
+    T.topLeftCorner<3, 3>() = data_.oMf[fid_].rotation();
+    T.topRightCorner<3, 1>() = data_.oMf[fid_].translation();
+    return T;
+  }
+  MatrixXd last_jacobian() const { return J6_; }
+
+ private:
+  // damped least squares X = J⁺ B, J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ or (JᵀJ + λ²I)⁻¹Jᵀ, λ² of
+  // Maciejewski & Klein from σ_min (guidance._solve); info[0..2] = σ_min, λ, √det G
+  int solve(Eigen::Map<RowMat> &X, MVMap &info) {
+    if (tall_)
+      G_.noalias() = Jw_.transpose() * Jw_;
+    else
+      G_.noalias() = Jw_ * Jw_.transpose();
+    es_.compute(G_, Eigen::EigenvaluesOnly);
+    const VectorXd &ev = es_.eigenvalues();  // ascending
+    const double sigma = ev[0] > 0.0 ? std::sqrt(ev[0]) : 0.0;
+    double det = 1.0;
+    for (Eigen::Index i = 0; i < ev.size(); ++i) det *= ev[i];
+    const double manip = det > 0.0 ? std::sqrt(det) : 0.0;
+    double lam2 = sigma >= eps_ ? 0.0 : lmax_ * lmax_ * (1.0 - (sigma / eps_) * (sigma / eps_));
+    if (lam2 > 0.0) G_.diagonal().array() += lam2;
+    if (tall_)
+      rhs_.noalias() = Jw_.transpose() * Bw_;
+    else
+      rhs_ = Bw_;
+    llt_.compute(G_);
+    if (llt_.info() != Eigen::Success) {  // numerically singular despite the test (σ_min ~ rounding)
+      lam2 += lmax_ * lmax_;
+      G_.diagonal().array() += lmax_ * lmax_;
+      llt_.compute(G_);
+    }
+    Ysol_ = llt_.solve(rhs_);
+    if (tall_)
+      X = Ysol_;
+    else
+      X.noalias() = Jw_.transpose() * Ysol_;
+    info[0] = sigma;
+    info[1] = std::sqrt(lam2);
+    info[2] = manip;
+    return 0;
+  }
+
+  Built b_;
+  Model &model_;
+  Data data_;
+  pinocchio::FrameIndex fid_;
+  Eigen::Index n_, k_ = 6;
+  int weighting_;
+  RowMat W_;
+  VectorXd K_;
+  double eps_, lmax_;
+  int limit_mode_;
+  double h_;
+  VectorXd lo_, hi_;
+  double tol_;
+  bool tall_ = false;
+  pinocchio::Data::Matrix6x J6_;
+  MatrixXd Jw_, B_, Bw_, G_, rhs_, Ysol_;
+  Eigen::SelfAdjointEigenSolver<MatrixXd> es_;
+  Eigen::LLT<MatrixXd> llt_;
+  VectorXd a0_, res_, q_, dq_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Plant integration (control/plants.py: PinocchioPlant._advance_scalar and _newton, q ∈ ℝⁿ,
+// no external wrenches)
+// ---------------------------------------------------------------------------------------------
+
+class PlantKernel {
+ public:
+  PlantKernel(const Spec &model, double width, int max_newton)
+      : model_(build(model).model), data_(model_), n_(model_.nv), w_(width), iw_(1.0 / width),
+        max_newton_(max_newton) {
+    if (model_.nq != model_.nv) throw py::value_error("the plant kernel needs nq == nv");
+    for (VectorXd *v : {&qm_, &vm_, &v_, &a_, &vn_, &te_, &arm_, &vk_, &t_, &s2_, &d_, &f_, &fw_, &arm0_, &q0_, &q1_,
+                        &tau_})
+      v->setZero(n_);
+  }
+
+  // the true dynamics changed (payload, friction scale): new inertias, d, f, nominal armature
+  void set_truth(const RowMat &inertias, const CVec &damping, const CVec &friction, const CVec &armature) {
+    if (inertias.rows() != model_.njoints - 1 || inertias.cols() != 10)
+      throw py::value_error("set_truth: expected (njoints - 1, 10) dynamic parameters");
+    for (pinocchio::JointIndex j = 1; j < static_cast<pinocchio::JointIndex>(model_.njoints); ++j) {
+      const pinocchio::Inertia::Vector10 pi = inertias.row(static_cast<Eigen::Index>(j) - 1).transpose();
+      model_.inertias[j] = pinocchio::Inertia::FromDynamicParameters(pi);
+    }
+    check_size(damping.size(), n_, "damping");
+    check_size(friction.size(), n_, "friction");
+    check_size(armature.size(), n_, "armature");
+    d_ = damping;
+    f_ = friction;
+    arm0_ = armature;
+    fw_ = f_ / w_;
+    mode_ = (f_.array() > 0.0).any() ? 2 : ((d_.array() > 0.0).any() ? 1 : 0);
+    h_coef_ = -1.0;
+    model_.armature = arm0_;
+  }
+
+  // n substeps of length h from (q, q̇, q̈_prev) with the torque held; writes the new state into
+  // q_out, v_out, a_out; returns 1 if it is not finite (the caller keeps the old state).
+  int advance(py::handle q, py::handle v, py::handle a, py::handle tau, int n, double h, py::handle q_out,
+              py::handle v_out, py::handle a_out) {
+    q0_ = vec(q, n_, "q");
+    v_ = vec(v, n_, "v");
+    a_ = vec(a, n_, "a");
+    tau_ = vec(tau, n_, "tau");
+    auto qo = out_vec(q_out, n_, "q_out");
+    auto vo = out_vec(v_out, n_, "v_out");
+    auto ao = out_vec(a_out, n_, "a_out");
+    integrate(n, h);
+    qo = q1_;
+    vo = v_;
+    ao = a_;
+    return (q1_.allFinite() && v_.allFinite()) ? 0 : 1;
+  }
+
+ private:
+  void integrate(int n, double h) {
+    const VectorXd &tau = tau_;
+    if (h != h_coef_) coefficients(h);
+    const double hh = 0.5 * h, w2 = 0.5 * w_, w3 = 3.0 * w_;
+    qm_ = q0_ + hh * v_;
+    for (int i = 0; i < n; ++i) {
+      vm_ = v_ + hh * a_;
+      if (mode_ == 2) {
+        t_ = (v_ * iw_).array().tanh();
+        model_.armature = (c0_.array() - c1_.array() * t_.array() * t_.array()).matrix();
+        te_ = (tau.array() - d_.array() * v_.array() - f_.array() * t_.array()).matrix();
+      } else {
+        te_ = (tau.array() - d_.array() * v_.array()).matrix();
+      }
+      a_ = pinocchio::aba(model_, data_, RefC(qm_), RefC(vm_), RefC(te_));
+      vn_ = v_ + h * a_;
+      if (mode_ == 2) {
+        bool kink = false;
+        for (Eigen::Index j = 0; j < n_ && !kink; ++j) {
+          const double x = v_[j], y = vn_[j];
+          kink = (x * y < 0.0 && std::abs(y) > w_) ||
+                 (std::abs(y - x) > w2 && std::min(std::abs(x), std::abs(y)) < w3);
+        }
+        if (kink) newton(tau, h);
+      }
+      v_ = vn_;
+      if (i + 1 < n) qm_ += h * v_;
+    }
+    q1_ = qm_ + hh * v_;
+  }
+
+  void coefficients(double h) {
+    c0_ = arm0_ + h * (d_ + fw_);
+    c1_ = h * fw_;
+    if (mode_ == 1)
+      model_.armature = arm0_ + h * d_;
+    else if (mode_ == 0)
+      model_.armature = arm0_;
+    h_coef_ = h;
+  }
+
+  // Newton iterations on (M + h D_k)(x − q̇) = h (τ − nle − F(x_k) − D_k (q̇ − x_k)), joints that
+  // crossed zero beyond w restarted from 0 (PinocchioPlant._newton); sets vn_ and a_
+  void newton(const VectorXd &tau, double h) {
+    const double tol = 1e-3 * w_;
+    vk_ = vn_;
+    for (Eigen::Index j = 0; j < n_; ++j)
+      if (v_[j] * vn_[j] < 0.0 && std::abs(vn_[j]) > w_) vk_[j] = 0.0;
+    for (int it = 0; it < max_newton_; ++it) {
+      t_ = (vk_ * iw_).array().tanh();
+      s2_ = (1.0 - t_.array() * t_.array()).matrix();
+      model_.armature = (arm0_.array() + h * d_.array() + h * fw_.array() * s2_.array()).matrix();
+      te_ = (tau.array() - d_.array() * vk_.array() - f_.array() * t_.array() -
+             (d_.array() + fw_.array() * s2_.array()) * (v_.array() - vk_.array()))
+                .matrix();
+      a_ = pinocchio::aba(model_, data_, RefC(qm_), RefC(vm_), RefC(te_));
+      vn_ = v_ + h * a_;
+      bool cross = false;
+      for (Eigen::Index j = 0; j < n_; ++j) {
+        if (vk_[j] * vn_[j] < 0.0 && std::abs(vn_[j]) > w_) {
+          vn_[j] = 0.0;
+          cross = true;
+        }
+      }
+      if (!cross && (vn_ - vk_).cwiseAbs().maxCoeff() <= tol) break;
+      vk_ = vn_;
+    }
+    a_ = (vn_ - v_) / h;
+  }
+
+  Model model_;
+  Data data_;
+  Eigen::Index n_;
+  double w_, iw_;
+  int max_newton_, mode_ = 0;
+  double h_coef_ = -1.0;
+  VectorXd qm_, vm_, v_, a_, vn_, te_, arm_, vk_, t_, s2_, d_, f_, fw_, arm0_, c0_, c1_, q0_, q1_, tau_;
+};
+
+
+// ---------------------------------------------------------------------------------------------
+// One Cartesian control period (control/loop.py: CartesianLoop.step): the guidance update, then
+// the adaptive torque for q_d = q + e_θ, q̇_d, q̈_d — the two kernels back to back, one call.
+// Returns the guidance flags | the controller's flags << 24.
+// ---------------------------------------------------------------------------------------------
+
+int cartesian_step(GuidanceKernel &g, AdaptiveKernel &c, py::handle q, py::handle dq, py::handle p_d, py::handle R_d,
+                   py::handle v_d, py::handle w_d, py::handle a_d, py::handle dw_d, double dt, py::handle weights,
+                   py::handle X, py::handle e_x, py::handle info, py::handle out) {
+  if (g.nv() != c.nv()) throw py::value_error("guidance and controller have different joint counts");
+  if (g.nv() > 8) throw py::value_error("cartesian_step: at most 8 joints (flag bits)");
+  const int gflags = g.update(q, dq, p_d, R_d, v_d, w_d, a_d, dw_d, X, e_x, info);
+  if (gflags & (G_NONFINITE | G_REDIRECT)) return gflags;  // the caller takes over
+  auto Xo = out_rows(X, g.nv(), 3, "X");
+  thread_local VectorXd qd, dqd, ddqd;
+  qd = g.q() + Xo.col(0);
+  dqd = Xo.col(1);
+  ddqd = Xo.col(2);
+  auto W = out_vec(weights, c.nw(), "weights");
+  auto O = out_rows(out, c.rows(), c.nv(), "out");
+  return gflags | (c.step_from(g.q(), g.dq(), qd, dqd, ddqd, dt, W, O) << 24);
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_fastpath, m) {
+  m.doc() = "Compiled hot path of the youBot control loop (see control/fastpath.py)";
+  m.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;
+  py::class_<AdaptiveKernel>(m, "AdaptiveKernel")
+      .def(py::init<const Spec &, const Spec &, bool, bool, double, double, double, double, bool, bool, bool,
+                    const VectorXd &, const VectorXd &, const VectorXd &, const VectorXd &>())
+      .def_property_readonly("rows", &AdaptiveKernel::rows)
+      .def_property_readonly("n_weights", &AdaptiveKernel::n_weights)
+      .def("step", &AdaptiveKernel::step);
+  py::class_<GuidanceKernel>(m, "GuidanceKernel")
+      .def(py::init<const Spec &, int, const RowMat &, const VectorXd &, double, double, int, double, const VectorXd &,
+                    const VectorXd &, double>())
+      .def("update", &GuidanceKernel::update)
+      .def("last_pose", &GuidanceKernel::last_pose)
+      .def("last_jacobian", &GuidanceKernel::last_jacobian);
+  py::class_<PlantKernel>(m, "PlantKernel")
+      .def(py::init<const Spec &, double, int>())
+      .def("set_truth", &PlantKernel::set_truth)
+      .def("advance", &PlantKernel::advance);
+  m.def("cartesian_step", &cartesian_step, "guidance update + adaptive torque in one call (control/loop.py)");
+  m.attr("G_NONFINITE") = G_NONFINITE;
+  m.attr("G_REDIRECT") = G_REDIRECT;
+  m.attr("G_MASK_SHIFT") = G_MASK_SHIFT;
+  m.attr("NONFINITE") = NONFINITE;
+  m.attr("SATURATED") = SATURATED;
+}
