@@ -35,7 +35,8 @@ def test_wheel_installs_and_loads_from_another_directory(tmp_path):
     out = subprocess.run(
         [str(py), "-c",
          "import youbot_model as ym; r = ym.load(); print(ym.urdf_path()); print(r.model.nq); "
-         "from control import fastpath; import control; print(fastpath.available()); print(control.__file__)"],
+         "from control import fastpath; import control; print(fastpath.available()); "
+         "print(control.__file__)"],
         cwd=elsewhere, check=True, capture_output=True, text=True,
     ).stdout.split()
     assert out[1] == "5"
