@@ -14,19 +14,21 @@ Python code, same results, slower).
 from __future__ import annotations
 
 import os
-import sysconfig
+import sys
 from pathlib import Path
 
 from setuptools import Extension, setup
 
 
-def _prefix() -> Path:
-    for p in map(Path, {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}):
-        if (p / "cmeel.prefix" / "include" / "pinocchio").is_dir():
-            return p / "cmeel.prefix"
-    import cmeel
-
-    return Path(cmeel.__file__).resolve().parents[1] / "cmeel.prefix"
+def _include(sub: str) -> Path:
+    """The first ``cmeel.prefix/include/<sub>`` on ``sys.path``: in pip's isolated build the build
+    requirements (``pin``, ``cmeel-eigen``) come first, ahead of the target environment."""
+    for entry in sys.path:
+        d = Path(entry or ".") / "cmeel.prefix" / "include" / sub
+        if d.is_dir():
+            return d
+    raise RuntimeError(f"cmeel.prefix/include/{sub} not found on sys.path: install the build requirements "
+                       "(pin, cmeel-eigen) or set YOUBOT_BUILD_EXTENSION=0")
 
 
 def _extensions() -> list[Extension]:
@@ -34,13 +36,13 @@ def _extensions() -> list[Extension]:
         return []
     import pybind11
 
-    prefix = _prefix()
+    pinocchio_prefix = _include("pinocchio").parents[1]
+    eigen = _include("eigen3")
     return [
         Extension(
             "control._fastpath",
             ["src/control/_fastpath.cpp"],
-            include_dirs=[str(prefix / "include"), str(prefix / "include" / "eigen3"),
-                          pybind11.get_include()],
+            include_dirs=[str(pinocchio_prefix / "include"), str(eigen), pybind11.get_include()],
             define_macros=[
                 ("PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION", None),
                 ("BOOST_MPL_LIMIT_LIST_SIZE", "30"),
@@ -50,7 +52,7 @@ def _extensions() -> list[Extension]:
                 ("NDEBUG", None),
             ],
             extra_compile_args=["-std=c++17", "-O2", "-g0", "-w"],
-            library_dirs=[str(prefix / "lib")],
+            library_dirs=[str(pinocchio_prefix / "lib")],
             libraries=["pinocchio_default"],
             runtime_library_dirs=["$ORIGIN/../cmeel.prefix/lib"],
             language="c++",
