@@ -166,7 +166,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         res = scenarios.run_scenario(
             args.scenario, plant=args.plant, controller=args.controller, period=args.period,
             jitter=args.jitter, duration=args.duration, perturb=args.perturb, seed=args.seed,
-            out=out, params=args.params,
+            out=out, params=args.params, observer=True if args.observer else None,
         )  # fmt: skip
         metrics, log = res.metrics, res.log
     _print_metrics(metrics)
@@ -220,6 +220,9 @@ def add_simulate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="directory for log.npz and result.json")
     p.add_argument("--html", help="also write the meshcat playback as this self-contained HTML file")
     p.add_argument("--plots", metavar="DIR", help="also write the plots (PNG) into this directory")
+    p.add_argument("--observer", action="store_true",
+                   help="run the momentum observer and contact detector (always on for push); adds "
+                        "detected, detection_latency_s, direction_error_deg, false_alarms to result.json")
     p.set_defaults(func=cmd_simulate)
 
 

@@ -10,6 +10,7 @@ line300        5      the object-capture line: 300 mm along −x beside the base
 flatcircle     5      a flat circle beside the base, tool down — Fig. 4-10
 frantic        5      joint-space excitation (finite Fourier series), the hardware demo — Fig. 4-16
 hold           5      gravity compensation only while a 5 N push moves the arm (hand guiding)
+push           6      circle90 with a 5 N push at the tool for 0.3 s (the observer's test)
 =============  =====  =================================================================
 
 ``run_scenario("frantic", plant="mujoco", controller="adaptive", perturb=0.5)`` builds the model,
@@ -174,6 +175,12 @@ class _Hold:
 
 
 HOLD_PUSH = Disturbance(1.0, 1.5, wrench=(0.0, 5.0, 0.0, 0.0, 0.0, 0.0), frame=TOOL)
+#: the push of the ``push`` scenario: 5 N at the tool for 0.3 s, sideways and down (world axes)
+CIRCLE_PUSH = Disturbance(5.0, 5.3, wrench=(0.0, 3.0, -4.0, 0.0, 0.0, 0.0), frame=TOOL)
+
+
+def _push(robot: pin.RobotWrapper) -> Setup:
+    return _circle(0.090, 2.5)(robot)._replace(disturbances=(CIRCLE_PUSH,))
 
 
 def _hold(robot: pin.RobotWrapper) -> Setup:
@@ -211,6 +218,8 @@ SCENARIOS: dict[str, Scenario] = {
                  "fixed", 60.0, 0.5, "adaptive", _frantic),
         Scenario("hold", "gravity compensation only; a 5 N push at the tool for 0.5 s",
                  "fixed", 5.0, 0.0, "gravity", _hold),
+        Scenario("push", "circle90 with a 5 N push at the tool for 0.3 s at t = 5 s (observer)",
+                 "yaw", 8.0, 0.5, "adaptive", _push),
     )
 }  # fmt: skip
 
@@ -269,6 +278,7 @@ def run_scenario(
     out: str | Path | None = None,
     params: str = "kuka",
     controller_options: dict[str, Any] | None = None,
+    observer: bool | None = None,
     **sim_options: Any,
 ) -> SimResult:
     """Build and run a scenario; see the module docstring.
@@ -285,6 +295,9 @@ def run_scenario(
         out: directory for ``log.npz`` and ``result.json``.
         params: the plant's parameter set (the truth).
         controller_options: extra options of the adaptive controller.
+        observer: run the momentum observer and contact detector (:mod:`control.observer`) on
+            the controller's model estimate and add ``detected``, ``detection_latency_s``,
+            ``direction_error_deg``, ``false_alarms`` to the metrics (default: on for ``push``).
         **sim_options: extra :class:`~control.simulation.SimConfig` fields (noise_q, ...).
     """
     from control.plants import make_plant
@@ -308,10 +321,18 @@ def run_scenario(
         guidance = JacobianGuidance(robot.model, TOOL)
     config = SimConfig(duration=duration or sc.duration, period=period, jitter=jitter, seed=seed,
                        disturbances=setup.disturbances, **sim_options)  # fmt: skip
+    watch = None
+    if observer or (observer is None and name == "push"):
+        from control.observer import ObserverRun
+
+        watch = ObserverRun(ctrl, robot.model, setup.disturbances, period)
     result = simulate(make_plant(plant, robot), ctrl, setup.reference, config, guidance=guidance,
-                      q0=setup.q0, dq0=setup.dq0)  # fmt: skip
+                      q0=setup.q0, dq0=setup.dq0, on_step=watch)  # fmt: skip
     metrics = {"scenario": name, "plant": plant, "controller": kind, "perturb": p, "seed": seed,
                "base": sc.base, "params": params, **result.metrics}  # fmt: skip
+    if watch is not None:
+        metrics.update(watch.metrics())
+        result.log.update(watch.log())
     if setup.extra_metrics is not None:
         metrics.update(setup.extra_metrics(result))
     result = SimResult(result.log, metrics)

@@ -193,7 +193,8 @@ def simulate(
         guidance: a ``JacobianGuidance`` for Cartesian references.
         q0, dq0: initial plant state [rad, rad/s]; default: on the reference at t = 0
             (joint references only; Cartesian ones need q0).
-        on_step: called as ``on_step(t, q, dq, tau)`` after every period (e.g. an observer).
+        on_step: called as ``on_step(t, q, dq, tau)`` after every period with the *measured*
+            state the controller saw at ``t`` and the torque it commanded (e.g. an observer).
 
     Returns:
         :class:`SimResult`.
@@ -238,7 +239,7 @@ def simulate(
         logger.record(k, t, plant, q, dq, q_d, dq_d, ddq_d, tau, status, cart, controller)
         plant.step(tau, dt)
         if on_step is not None:
-            on_step(t, q, dq, tau)
+            on_step(t, q_m, dq_m, tau)
         # max |q_d − q| on Python floats (as np.abs(q_d − q).max(), without three numpy calls)
         err = list(map(abs, map(_sub, q_d.tolist(), (q if guidance is None else q_m).tolist())))
         q_next = plant.q
