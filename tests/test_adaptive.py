@@ -11,6 +11,7 @@ from control.adaptive import AdaptiveController
 from control.baselines import ComputedTorque, GravityCompensation, PDGravity
 from control.gains import design_gains, diagonal_mode_spread, spectral_radius, split_bandwidth
 from youbot_model import dynamics as dy
+from youbot_model.exceptions import UnknownNameError
 
 
 @pytest.fixture(scope="module", params=["fixed", "yaw"])
@@ -222,3 +223,17 @@ def test_adaptation_gains_are_capped_by_the_inertia_they_act_on():
     M55 = min(pin.crba(model, data, q)[4, 4] for q in [ym.pose(n, model) for n in ym.POSES])
     assert coulomb[4] <= 150.0 * M55 / 0.01 + 1e-12
     assert 0.0 < g.capped < 1.0
+
+
+def test_joint_by_joint_shaping_is_selectable_and_checked():
+    model = ym.load().model
+    diag = AdaptiveController(model, shaping="diagonal", adapt=False)
+    full = AdaptiveController(model, adapt=False)
+    assert not diag.compiled  # the diagonal law runs on the Python code
+    q = ym.POSES["capture_start"]
+    _, K = diag.feedback_matrices(q)
+    _, K_full = full.feedback_matrices(q)
+    np.testing.assert_allclose(K, np.diag(np.diag(K_full)))
+    assert diag.gains.mode_spread > 10 and full.gains.mode_spread == 1.0
+    with pytest.raises(UnknownNameError, match="shaping"):
+        AdaptiveController(model, shaping="joint")

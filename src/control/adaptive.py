@@ -51,7 +51,7 @@ import pinocchio as pin
 
 from control import fastpath
 from control.controller import StepInfo, TorqueController
-from control.gains import GainDesign, adaptation_gains, design_gains, parameter_scales
+from control.gains import SHAPINGS, GainDesign, adaptation_gains, design_gains, parameter_scales
 from youbot_model import dynamics
 from youbot_model.exceptions import OptionError, ShapeError, UnknownNameError
 
@@ -90,6 +90,10 @@ class AdaptiveOptions:
             not know).
         adaptation_time: τ_a [s]: no weight may adapt faster than this (Γ capped per parameter
             by the inertia it acts on, :func:`control.gains.adaptation_gains`).
+        shaping: ``"inertia"``: K_v = k M̂(q) (the default); ``"diagonal"``: K_v = k diag(M̂(q)),
+            joint by joint — the usual tuning, for comparison (it loses stability at several
+            times lower bandwidths on the youBot's coupled wrist, :mod:`control.gains`); this
+            one runs on the Python code.
         fast: run the step in the compiled kernel (:mod:`control.fastpath`) when it is
             available and implements the model's joints (the same arithmetic; False: the
             Python code, for comparison and debugging).
@@ -109,6 +113,7 @@ class AdaptiveOptions:
     record_subnets: bool = True
     friction_scale: tuple[float, float] = (1.0, 1.0)
     adaptation_time: float = 0.01
+    shaping: Literal["inertia", "diagonal"] = "inertia"
     fast: bool = True
 
 
@@ -139,6 +144,8 @@ class AdaptiveController(TorqueController):
         self.options = opt = AdaptiveOptions(**options)  # type: ignore[arg-type]
         if opt.structure not in STRUCTURES:
             raise UnknownNameError("structure", opt.structure, STRUCTURES)
+        if opt.shaping not in SHAPINGS:
+            raise UnknownNameError("shaping", opt.shaping, SHAPINGS)
         if opt.friction_init not in ("zero", "nominal"):
             raise UnknownNameError("friction_init", opt.friction_init, ("zero", "nominal"))
         for name in ("gamma", "gamma_friction", "kappa"):
@@ -147,7 +154,8 @@ class AdaptiveController(TorqueController):
                 raise OptionError(f"{name}: expected a finite number >= 0, got {v!r}")
         if opt.coulomb_width <= 0 or not np.isfinite(opt.coulomb_width):
             raise OptionError(f"coulomb_width: expected a positive width [rad/s], got {opt.coulomb_width!r}")
-        self.gains: GainDesign = design_gains(opt.bandwidth, opt.zeta, opt.period)
+        self.gains: GainDesign = design_gains(opt.bandwidth, opt.zeta, opt.period, shaping=opt.shaping,
+                                              model=model)  # fmt: skip
         self._gain_model, pi0 = self._initial_parameters(model, init)
         self._gain_data = self._gain_model.createData()
         self.pi_reference = dynamics.parameter_vector(self._gain_model)
@@ -213,7 +221,9 @@ class AdaptiveController(TorqueController):
         M = pin.crba(self._gain_model, self._gain_data, q)
         self._crba_full = bool(np.array_equal(M, M.T))
         self._kernel = None
-        if opt.fast and fastpath.available() and fastpath.unsupported_joint(self.model) is None:
+        self._diagonal = opt.shaping == "diagonal"
+        if (opt.fast and not self._diagonal and fastpath.available()
+                and fastpath.unsupported_joint(self.model) is None):  # fmt: skip
             self._kernel = fastpath.ext.AdaptiveKernel(
                 fastpath.model_spec(self.model), fastpath.model_spec(self._gain_model), self._shared,
                 bool(opt.record_subnets), self._lam, self._kv, self._width, self._kappa, self._adapt,
@@ -255,6 +265,8 @@ class AdaptiveController(TorqueController):
         """(λ [1/s], K_v(q) = k M̂(q) [N·m·s/rad]) at configuration ``q``."""
         M = pin.crba(self._gain_model, self._gain_data, q)
         M = np.triu(M) + np.triu(M, 1).T
+        if self._diagonal:
+            M = np.diag(np.diag(M))
         return self.gains.lam, self.gains.kv * M
 
     # ---------------------------------------------------------------- the law
@@ -278,6 +290,8 @@ class AdaptiveController(TorqueController):
         Kv = pin.crba(self._gain_model, self._gain_data, q)  # a fresh copy: scaled in place
         if not self._crba_full:
             Kv = np.triu(Kv) + np.triu(Kv, 1).T
+        if self._diagonal:
+            Kv = np.diag(np.diag(Kv))
         Kv *= self._kv
         e = q_d - q
         de = dq_d - dq

@@ -293,6 +293,11 @@ def add_bench(sub: argparse._SubParsersAction) -> None:
                    add_help=False)  # fmt: skip
 
 
+def add_sweep(sub: argparse._SubParsersAction) -> None:
+    """``youbot sweep ...`` is handed whole to :func:`control.sweep.main` (see :func:`main`)."""
+    sub.add_parser("sweep", help="gain maps (= tools/sweep.py; `youbot sweep --help`)", add_help=False)
+
+
 def add_demo(sub: argparse._SubParsersAction) -> None:
     from control.scenarios import PLANTS
 
@@ -345,6 +350,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_plot(sub)
     add_demo(sub)
     add_bench(sub)
+    add_sweep(sub)
     return ap
 
 
@@ -355,6 +361,10 @@ def main(argv: list[str] | None = None) -> int:
         from control.bench import main as bench_main
 
         return bench_main(argv[1:])
+    if argv[:1] == ["sweep"]:  # so has the sweep
+        from control.sweep import main as sweep_main
+
+        return sweep_main(argv[1:])
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
