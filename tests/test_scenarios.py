@@ -17,7 +17,8 @@ from control.simulation import SimConfig, simulate
 from youbot_model import dynamics as dy
 from youbot_model.perturb import perturbed_model
 
-SHORT = {"circle20": 3.0, "circle90": 3.0, "line300": 2.0, "flatcircle": 2.5, "frantic": 3.0, "hold": 3.0}
+SHORT = {"circle20": 3.0, "circle90": 3.0, "line300": 2.0, "flatcircle": 2.5, "frantic": 3.0, "hold": 3.0,
+         "push": 3.0}  # push: the circle before the push (its own test: tests/test_observer.py)
 
 
 @pytest.mark.parametrize("plant", ["pinocchio", "mujoco"])

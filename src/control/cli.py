@@ -95,10 +95,13 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def _json_default(x: object) -> object:
+    """``json.dumps(default=...)`` of the tools: non-finite floats as strings, numpy values."""
     if isinstance(x, float) and not math.isfinite(x):
         return str(x)
     if isinstance(x, np.generic):
         return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
     raise TypeError(type(x))
 
 
