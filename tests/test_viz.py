@@ -123,7 +123,11 @@ REPORT = """
         document.body.appendChild(el);
     }
     const a = viewer.animator;
-    const out = {t: a.actions.length ? a.actions[0].time : -1, playing: a.playing, p: {}};
+    const t = a.actions.length ? a.actions[0].time : -1;
+    const clock = performance.now() / 1000;  // the page's own clock [s]
+    if (t > 0 && !window.__first) window.__first = {t: t, clock: clock};
+    const first = window.__first || {t: -1, clock: clock};
+    const out = {t: t, playing: a.playing, p: {}, t_first: first.t, clock: clock - first.clock};
     const robot = viewer.scene_tree.find(["meshcat", "robot"]);
     for (const [name, node] of Object.entries(robot.children)) {
         const v = new MeshCat.THREE.Vector3();
@@ -198,9 +202,13 @@ def test_playback_html_draws_the_robot_and_plays_its_timeline(page, log8, tmp_pa
     # ... and what changed is the robot (and the marker), not the background, paths or controls
     assert (moved & ~(robot_early | robot_late)).sum() <= 0.02 * moved.sum()
 
-    # the animation clock runs (meshcat's own state, read from the page) ...
+    # the animation clock runs (meshcat's own state, read from the page): within the page that
+    # ran longest, it advanced by more than 0.5 s, at the page's own clock rate (two browser
+    # processes start at different moments, so their times are not compared with each other)
     t0, t1 = report_early["t"], report["t"]
-    assert report["playing"] and 0.0 < t0 < t1 <= 8.0 and t1 - t0 > 0.5, (t0, t1)
+    assert report["playing"] and 0.0 < t0 <= 8.0 and 0.0 < t1 <= 8.0, (t0, t1)
+    advanced = t1 - report["t_first"]
+    assert advanced > 0.5 and advanced == pytest.approx(report["clock"], rel=0.2, abs=0.05), report
     # ... and every joint is drawn where the log's forward kinematics puts it at that time
     for rep, t in ((report_early, t0), (report, t1)):
         fk = _fk_positions(log8, t)
