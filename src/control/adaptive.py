@@ -58,7 +58,8 @@ from youbot_model.exceptions import OptionError, ShapeError, UnknownNameError
 STRUCTURES = ("shared", "subnets")
 _isfinite = math.isfinite
 SUBNETS = ("inertia", "coriolis", "gravity", "friction")
-_SUBNET_KEYS = (*SUBNETS, "feedback")
+#: the rows of :meth:`AdaptiveController.last_subnet_torques` (the keys of ``info.subnets``)
+SUBNET_TORQUES = (*SUBNETS, "feedback")
 
 
 @dataclass(frozen=True)
@@ -281,11 +282,11 @@ class AdaptiveController(TorqueController):
         Returns:
             (nv,) torque, finite and within the effort limits.
         """
-        if self._kernel is not None and self._loop_arrays(q, dq, q_d, dq_d, ddq_d, dt):
+        if self._kernel is not None:  # it checks the values itself: only convert what is not an array
+            if not self._loop_arrays(q, dq, q_d, dq_d, ddq_d, dt):
+                q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)
             return self._torque_compiled(q, dq, q_d, dq_d, ddq_d, dt)
         q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)
-        if self._kernel is not None:
-            return self._torque_compiled(q, dq, q_d, dq_d, ddq_d, dt)
         lam = self._lam
         Kv = pin.crba(self._gain_model, self._gain_data, q)  # a fresh copy: scaled in place
         if not self._crba_full:
@@ -355,10 +356,14 @@ class AdaptiveController(TorqueController):
         out = self._rows
         if out is not None:
             e, de, r, tau, demand, sat, *parts = out
-            subnets = dict(zip(_SUBNET_KEYS, parts, strict=True)) if parts else None
+            subnets = dict(zip(SUBNET_TORQUES, parts, strict=True)) if parts else None
             self._info = StepInfo(e, de, r, tau, demand, sat != 0.0, subnets)
             self._rows = None
         return self._info
+
+    @info.setter
+    def info(self, value: StepInfo | None) -> None:
+        self._info, self._rows = value, None
 
     def last_subnet_torques(self) -> np.ndarray | None:
         """The per-part torques [N·m] of the last :meth:`torque` call as one (5, nv) array, rows
@@ -371,11 +376,7 @@ class AdaptiveController(TorqueController):
         if out is not None:
             return out[6:]
         sub = self._info.subnets if self._info is not None else None
-        return None if sub is None else np.array([sub[k] for k in _SUBNET_KEYS])
-
-    @info.setter
-    def info(self, value: StepInfo | None) -> None:
-        self._info, self._rows = value, None
+        return None if sub is None else np.array([sub[k] for k in SUBNET_TORQUES])
 
     def _update(self, Ys, Y_F, r, dt) -> None:
         """Ŵ ← Ŵ + T Γ (φ rᵀ − κ‖r‖Ŵ), then the box projection (thesis eq. 57, App. B).

@@ -91,13 +91,9 @@ class TorqueController:
         non-finite (a non-finite joint angle does not always reach Pinocchio's outputs, so the
         inputs themselves are checked).
         """
-        shape = self._shape
-        if (type(q) is type(dq) is type(q_d) is type(dq_d) is type(ddq_d) is _NDARRAY
-                and q.shape == dq.shape == q_d.shape == dq_d.shape == ddq_d.shape == shape
-                and q.dtype is _F64 and dq.dtype is _F64 and q_d.dtype is _F64 and dq_d.dtype is _F64
-                and ddq_d.dtype is _F64 and type(dt) is float and PERIOD_RANGE[0] <= dt <= PERIOD_RANGE[1]
-                and _isfinite(sum(q.tolist()) + sum(dq.tolist()) + sum(q_d.tolist()) + sum(dq_d.tolist())
-                              + sum(ddq_d.tolist()))):  # fmt: skip
+        if self._loop_arrays(q, dq, q_d, dq_d, ddq_d, dt) and _isfinite(
+                sum(q.tolist()) + sum(dq.tolist()) + sum(q_d.tolist()) + sum(dq_d.tolist())
+                + sum(ddq_d.tolist())):  # fmt: skip
             return q, dq, q_d, dq_d, ddq_d  # the loop's case: one Python sum, no numpy call
         n = self.nv
         out = []

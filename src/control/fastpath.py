@@ -33,6 +33,8 @@ import os
 import numpy as np
 import pinocchio as pin  # loads libpinocchio_default, which the extension links against
 
+from youbot_model import dynamics
+
 __all__ = ["REASON", "available", "model_spec", "unsupported_joint"]
 
 _TYPES = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2, "JointModelPX": 3, "JointModelPY": 4,
@@ -78,7 +80,6 @@ def model_spec(model: pin.Model, frame_id: int = 0) -> tuple:
     nj = model.njoints - 1
     axes = np.zeros((nj, 3))
     placements = np.zeros((nj, 12))
-    inertias = np.zeros((nj, 10))
     types = []
     for i, j in enumerate(model.joints[1:]):
         name = j.shortname()
@@ -88,9 +89,9 @@ def model_spec(model: pin.Model, frame_id: int = 0) -> tuple:
         M = model.jointPlacements[i + 1]
         placements[i, :9] = M.rotation.reshape(-1)
         placements[i, 9:] = M.translation
-        inertias[i] = model.inertias[i + 1].toDynamicParameters()
     f = model.frames[frame_id]
     fp = np.concatenate([f.placement.rotation.reshape(-1), f.placement.translation])[None, :]
     parents = [int(model.parents[i]) for i in range(1, nj + 1)]
+    inertias = dynamics.parameter_vector(model).reshape(nj, 10)
     return (parents, types, axes, placements, inertias, np.asarray(model.armature, dtype=np.float64).copy(),
             np.asarray(model.gravity.linear, dtype=np.float64).copy(), int(f.parentJoint), fp)

@@ -792,11 +792,7 @@ class JacobianGuidance:
                 names the argument).
             UnreachableError: out of reach with ``on_unreachable="raise"``.
         """
-        # the loop's case (two finite float64 vectors of the right length) in one sum
-        if not (type(q) is type(dq) is _NDARRAY and q.shape == dq.shape == self._shape
-                and q.dtype is _F64 and dq.dtype is _F64
-                and _isfinite(sum(q.tolist()) + sum(dq.tolist()))):  # fmt: skip
-            q, dq = self._check_q(q, "q", "rad"), self._check_q(dq, "dq", "rad/s")
+        q, dq = self._check_q(q, "q", "rad"), self._check_q(dq, "dq", "rad/s")
         p_d, R_d, v_d, w_d, a_d, dw_d = _sample_fields(sample)
         if self._kernel is not None and base_velocity is None and base_acceleration is None:
             result = self._update_compiled(q, dq, sample, p_d, R_d, v_d, w_d, a_d, dw_d)

@@ -20,14 +20,12 @@ import numpy as np
 
 from control import fastpath
 from control.adaptive import AdaptiveController
-from control.guidance import GuidanceResult, JacobianGuidance, _sample_fields
+from control.guidance import _K_NONFINITE, _K_REDIRECT, GuidanceResult, JacobianGuidance, _sample_fields
 from youbot_model.exceptions import OptionError
 
 __all__ = ["CartesianLoop"]
 
-_NDARRAY = np.ndarray
-_F64 = np.dtype(np.float64)
-_GUIDANCE_STOP = (1 << 8) | (1 << 9)  # the guidance kernel's NONFINITE | REDIRECT: Python takes over
+_GUIDANCE_STOP = _K_NONFINITE | _K_REDIRECT  # the guidance kernel hands over to the Python code
 
 
 class CartesianLoop:
@@ -51,7 +49,6 @@ class CartesianLoop:
             raise OptionError(f"the guidance solves joints {guidance.joint_names}, the controller drives "
                               f"{controller.nv} joints: they must be the same, in order")  # fmt: skip
         self.guidance, self.controller = guidance, controller
-        self._shape = (controller.nv,)
         self._result: GuidanceResult | None = None
         self._raw: tuple | None = None
 
@@ -74,9 +71,7 @@ class CartesianLoop:
             (nv,) torque, finite and within the effort limits.
         """
         g, c = self.guidance, self.controller
-        if (self.compiled and type(q) is type(dq) is _NDARRAY and q.shape == dq.shape == self._shape
-                and q.dtype is _F64 and dq.dtype is _F64 and type(dt) is float
-                and c._loop_arrays(q, dq, q, dq, dq, dt)):  # fmt: skip
+        if self.compiled and c._loop_arrays(q, dq, q, dq, dq, dt):  # float64 (nv,) arrays, a float dt
             p_d, R_d, v_d, w_d, a_d, dw_d = _sample_fields(sample)
             X, e_x, out = np.empty(g._X_shape), np.empty(6), np.empty(c._out_shape)
             fl = fastpath.ext.cartesian_step(g._kernel, c._kernel, q, dq, p_d, R_d, v_d, w_d, a_d, dw_d, dt,

@@ -39,6 +39,7 @@ import numpy as np
 import pinocchio as pin
 
 from control import fastpath
+from youbot_model import dynamics
 from youbot_model.conventions import ARM_JOINTS, FINGER_JOINTS, TOOL_FRAME, pose
 from youbot_model.description import load_urdf
 from youbot_model.exceptions import (
@@ -519,7 +520,7 @@ class PinocchioPlant(Plant):
         self._h_coef = -1.0  # recompute the coefficients for the next substep length
         model.armature = self._arm0
         if self._kernel is not None:
-            pi = np.array([truth.inertias[j].toDynamicParameters() for j in range(1, truth.njoints)])
+            pi = dynamics.parameter_vector(truth).reshape(-1, 10)  # per body, Pinocchio's order
             self._kernel.set_truth(pi, self._d, self._f, self._arm0)
 
     def _coefficients(self, h: float) -> None:
@@ -535,16 +536,16 @@ class PinocchioPlant(Plant):
     # --- integration
 
     def _advance(self, tau: np.ndarray, n: int, h: float) -> None:
-        if h != self._h_coef:
-            self._coefficients(h)
         tau_tot = tau + self._tau_ext if self._has_tau_ext else tau
-        if self._kernel is not None and not self._wrenches:
+        if self._kernel is not None and not self._wrenches:  # (its own per-h coefficients)
             q, v, a = np.empty(self.nv), np.empty(self.nv), np.empty(self.nv)
             if self._kernel.advance(self._q, self._v, self._a, tau_tot, n, h, q, v, a):
                 raise NonFiniteError(f"the plant state became non-finite over the step (tau = {tau}); "
                                      "state kept")  # fmt: skip
             self._q, self._v, self._a = q, v, a
             return
+        if h != self._h_coef:
+            self._coefficients(h)
         if self._scalar:
             q, v, a = self._advance_scalar(tau_tot, n, h)
         else:

@@ -35,6 +35,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from control.adaptive import SUBNET_TORQUES
 from control.controller import check_period
 from youbot_model.exceptions import OptionError
 from youbot_model.validation import as_vector
@@ -286,10 +287,6 @@ def _apply_disturbances(plant, disturbances, t: float) -> None:
                 plant.set_external_torque(np.asarray(d.torque, dtype=np.float64))
 
 
-#: the rows of AdaptiveController.last_subnet_torques
-_SUBNET_ORDER = ("inertia", "coriolis", "gravity", "friction", "feedback")
-
-
 class _Logger:
     """Preallocated log arrays.
 
@@ -343,7 +340,7 @@ class _Logger:
         if rows is not None:  # AdaptiveController: the (5, nv) rows in one assignment
             if self._sub_all is None:
                 self._sub_all = np.full((self.n, *rows.shape), np.nan)
-                self.sub.update({name: self._sub_all[:, j] for j, name in enumerate(_SUBNET_ORDER)})
+                self.sub.update({name: self._sub_all[:, j] for j, name in enumerate(SUBNET_TORQUES)})
             self._sub_all[i] = rows
         elif self._subnet_rows is None:
             info = getattr(controller, "info", None)
