@@ -34,8 +34,6 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using CVec = Eigen::Ref<const VectorXd>;
-using MVec = Eigen::Ref<VectorXd>;
-using MRows = Eigen::Ref<RowMat>;
 using CMat3 = Eigen::Ref<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>;
 using pinocchio::Data;
 using pinocchio::Model;
@@ -342,7 +340,7 @@ class AdaptiveKernel {
     YM_ = YC_ = YG_ = Y_;
     Kv_.setZero(n_, n_);
     for (VectorXd *v : {&q_, &dq_, &qd_, &dqd_, &ddqd_, &e_, &de_, &r_, &dqr_, &ddqr_, &sgn_, &tm_, &tf_, &tfb_,
-                        &dem_, &tau_, &ru_, &vb_, &z_, &sat_})
+                        &dem_, &tau_, &ru_, &vb_, &z_, &sat_, &part_})
       v->setZero(n_);
     grad_.setZero(nw_);
     buf_.setZero(nw_);
@@ -350,7 +348,6 @@ class AdaptiveKernel {
   }
 
   int rows() const { return record_ ? 11 : 6; }
-  int n_weights() const { return static_cast<int>(nw_); }
 
   // One control period (Python: AdaptiveController.torque): reads q, q̇, q_d, q̇_d, q̈_d, writes
   // e, ė, r, τ, demand, saturated (and the subnet torques) into the rows of `out`, updates the
@@ -431,10 +428,9 @@ class AdaptiveKernel {
     out.row(5) = sat_.transpose();
     if (record_) {
       if (shared_) {
-        VectorXd part(n_);
         for (int which = 0; which < 3; ++which) {
-          sl_.part_torque(model_, data_, which, wp, part);
-          out.row(which == 0 ? 8 : (which == 1 ? 6 : 7)) = part.transpose();
+          sl_.part_torque(model_, data_, which, wp, part_);
+          out.row(which == 0 ? 8 : (which == 1 ? 6 : 7)) = part_.transpose();
         }
       } else {
         out.row(6).noalias() = (YM_ * wp).transpose();
@@ -490,7 +486,7 @@ class AdaptiveKernel {
   bool adapt_, project_, saturate_;
   VectorXd gamma_, lo_, hi_, limit_;
   MatrixXd Y_, YM_, YC_, YG_, Kv_;
-  VectorXd q_, dq_, qd_, dqd_, ddqd_, e_, de_, r_, dqr_, ddqr_, sgn_, tm_, tf_, tfb_, dem_, tau_, ru_, vb_, z_, sat_;
+  VectorXd q_, dq_, qd_, dqd_, ddqd_, e_, de_, r_, dqr_, ddqr_, sgn_, tm_, tf_, tfb_, dem_, tau_, ru_, vb_, z_, sat_, part_;
   VectorXd grad_, buf_, dtg_;
   double dt_last_ = std::nan("");
 };
@@ -584,8 +580,8 @@ class GuidanceKernel {
       Bw_ = B_;
       if (weighting_ == 2) Bw_.col(0) = K_.cwiseProduct(B_.col(0));
     }
-    int flags = solve(X, info);
-    if (info[1] > 0.0) flags |= G_NEAR_SINGULAR;
+    solve(X, info);
+    int flags = info[1] > 0.0 ? G_NEAR_SINGULAR : 0;
     if (limit_mode_ != 0) {
       int mask = 0;
       for (Eigen::Index j = 0; j < n_; ++j) {
@@ -626,7 +622,7 @@ class GuidanceKernel {
  private:
   // damped least squares X = J⁺ B, J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ or (JᵀJ + λ²I)⁻¹Jᵀ, λ² of
   // Maciejewski & Klein from σ_min (guidance._solve); info[0..2] = σ_min, λ, √det G
-  int solve(Eigen::Map<RowMat> &X, MVMap &info) {
+  void solve(Eigen::Map<RowMat> &X, MVMap &info) {
     if (tall_)
       G_.noalias() = Jw_.transpose() * Jw_;
     else
@@ -657,7 +653,6 @@ class GuidanceKernel {
     info[0] = sigma;
     info[1] = std::sqrt(lam2);
     info[2] = manip;
-    return 0;
   }
 
   Built b_;
@@ -692,7 +687,7 @@ class PlantKernel {
       : model_(build(model).model), data_(model_), n_(model_.nv), w_(width), iw_(1.0 / width),
         max_newton_(max_newton) {
     if (model_.nq != model_.nv) throw py::value_error("the plant kernel needs nq == nv");
-    for (VectorXd *v : {&qm_, &vm_, &v_, &a_, &vn_, &te_, &arm_, &vk_, &t_, &s2_, &d_, &f_, &fw_, &arm0_, &q0_, &q1_,
+    for (VectorXd *v : {&qm_, &vm_, &v_, &a_, &vn_, &te_, &vk_, &t_, &s2_, &d_, &f_, &fw_, &arm0_, &q0_, &q1_,
                         &tau_})
       v->setZero(n_);
   }
@@ -812,7 +807,7 @@ class PlantKernel {
   double w_, iw_;
   int max_newton_, mode_ = 0;
   double h_coef_ = -1.0;
-  VectorXd qm_, vm_, v_, a_, vn_, te_, arm_, vk_, t_, s2_, d_, f_, fw_, arm0_, c0_, c1_, q0_, q1_, tau_;
+  VectorXd qm_, vm_, v_, a_, vn_, te_, vk_, t_, s2_, d_, f_, fw_, arm0_, c0_, c1_, q0_, q1_, tau_;
 };
 
 
@@ -848,7 +843,6 @@ PYBIND11_MODULE(_fastpath, m) {
       .def(py::init<const Spec &, const Spec &, bool, bool, double, double, double, double, bool, bool, bool,
                     const VectorXd &, const VectorXd &, const VectorXd &, const VectorXd &>())
       .def_property_readonly("rows", &AdaptiveKernel::rows)
-      .def_property_readonly("n_weights", &AdaptiveKernel::n_weights)
       .def("step", &AdaptiveKernel::step);
   py::class_<GuidanceKernel>(m, "GuidanceKernel")
       .def(py::init<const Spec &, int, const RowMat &, const VectorXd &, double, double, int, double, const VectorXd &,
