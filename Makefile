@@ -6,7 +6,7 @@ STAMP   = $(VENV)/.installed
 
 .PHONY: demo test lint venv urdf clean
 
-$(STAMP): pyproject.toml setup.py src/control/_fastpath.cpp
+$(STAMP): pyproject.toml setup.py src/control/core/fastpath/_kernels.cpp
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test]'

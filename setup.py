@@ -1,11 +1,11 @@
-"""Build of the compiled hot path control._fastpath (issue 7); everything else is in pyproject.toml.
+"""Build of the compiled hot path control.core.fastpath._ext (issue 7); everything else is in pyproject.toml.
 
 The extension is compiled against the headers of the ``pin`` wheel in the build environment
 (``pinocchio`` C++, with its ``libpinocchio_default`` template instantiations, so that only the
 kernels themselves are compiled: about a minute) and Eigen from ``cmeel-eigen``.  At run time
 ``import pinocchio`` has already loaded ``libpinocchio_default.so`` (found by its soname); the
-run-time path ``$ORIGIN/../cmeel.prefix/lib`` covers an installed wheel.  The build and run-time
-``pin`` must be the same release (pinned in both lists); :mod:`control.fastpath` checks it.
+run-time path ``$ORIGIN/../../../cmeel.prefix/lib`` covers an installed wheel.  The build and run-time
+``pin`` must be the same release (pinned in both lists); :mod:`control.core.fastpath` checks it.
 
 ``YOUBOT_BUILD_EXTENSION=0`` builds the pure-Python package (the controllers then run their
 Python code, same results, slower).
@@ -40,8 +40,8 @@ def _extensions() -> list[Extension]:
     eigen = _include("eigen3")
     return [
         Extension(
-            "control._fastpath",
-            ["src/control/_fastpath.cpp"],
+            "control.core.fastpath._ext",
+            ["src/control/core/fastpath/_kernels.cpp"],
             include_dirs=[str(pinocchio_prefix / "include"), str(eigen), pybind11.get_include()],
             define_macros=[
                 ("PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION", None),
@@ -54,7 +54,7 @@ def _extensions() -> list[Extension]:
             extra_compile_args=["-std=c++17", "-O2", "-g0", "-w"],
             library_dirs=[str(pinocchio_prefix / "lib")],
             libraries=["pinocchio_default"],
-            runtime_library_dirs=["$ORIGIN/../cmeel.prefix/lib"],
+            runtime_library_dirs=["$ORIGIN/../../../cmeel.prefix/lib"],
             language="c++",
         )
     ]

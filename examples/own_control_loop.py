@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 import youbot_model as ym
-from control.adaptive import AdaptiveController
+from control.core.adaptive import AdaptiveController
 from youbot_model.perturb import perturbed_model
 
 duration = float(sys.argv[1]) if len(sys.argv) > 1 else 4.0

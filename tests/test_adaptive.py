@@ -7,9 +7,9 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
-from control.adaptive import AdaptiveController
-from control.baselines import ComputedTorque, GravityCompensation, PDGravity
-from control.gains import design_gains, diagonal_mode_spread, spectral_radius, split_bandwidth
+from control.core.adaptive import AdaptiveController
+from control.core.baselines import ComputedTorque, GravityCompensation, PDGravity
+from control.core.gains import design_gains, diagonal_mode_spread, spectral_radius, split_bandwidth
 from youbot_model import dynamics as dy
 from youbot_model.exceptions import UnknownNameError
 
@@ -210,7 +210,7 @@ def test_pd_gravity_and_computed_torque_formulas():
 
 def test_adaptation_gains_are_capped_by_the_inertia_they_act_on():
     """No weight may adapt faster than τ_a: Γ_F,i ≤ k M_ii,min / (τ_a φ_max²) (the wrist's is tiny)."""
-    from control.gains import adaptation_gains, parameter_scales
+    from control.core.gains import adaptation_gains, parameter_scales
 
     model = ym.load().model
     pi = dy.parameter_vector(model)

@@ -125,9 +125,9 @@ def _api_cases():
     import numpy as np
 
     import youbot_model as ym
-    from control.adaptive import AdaptiveController
-    from control.plants import make_plant
-    from control.simulation import Disturbance, PayloadEvent, SimConfig
+    from control.core.adaptive import AdaptiveController
+    from control.sim.plants import make_plant
+    from control.sim.simulation import Disturbance, PayloadEvent, SimConfig
     from youbot_model import dynamics as dy
     from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError, UnknownNameError
     from youbot_model.perturb import perturbed_model
@@ -198,7 +198,7 @@ def test_numpy_scalars_are_accepted_as_nn_options():
     import numpy as np
 
     import youbot_model as ym
-    from control.adaptive import AdaptiveController
+    from control.core.adaptive import AdaptiveController
 
     m = ym.load().model
     c = AdaptiveController(m, nn_hidden=np.int64(3), nn_seed=np.uint8(4), nn_gain_w=np.float32(10.0),
@@ -212,7 +212,7 @@ def test_numpy_scalars_are_accepted_as_nn_options():
 def test_non_negative_int_is_the_tools_seed_type():
     import argparse
 
-    from youbot_model.tool_parser import non_negative_int
+    from control.apps.parser import non_negative_int
 
     assert non_negative_int("0") == 0 and non_negative_int("17") == 17
     for bad in ("-1", "1.5", "x", ""):

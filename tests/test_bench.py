@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import math
 
-from control.bench import main
+from control.experiments.bench import main
 
 KEYS = ("control_step_us_median", "control_step_us_p99", "reference_step_us_median", "speedup_vs_reference",
         "regressor_us_median", "sim_realtime_factor", "sim_realtime_factor_mujoco",

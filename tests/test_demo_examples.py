@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from control.demo import run_demo
+from control.apps.demo import run_demo
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"

@@ -7,10 +7,10 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
-from control.adaptive import AdaptiveController
-from control.plants import PinocchioPlant
-from control.scenarios import frantic_reference
-from control.simulation import SimConfig, simulate
+from control.core.adaptive import AdaptiveController
+from control.sim.plants import PinocchioPlant
+from control.experiments.scenarios import frantic_reference
+from control.sim.simulation import SimConfig, simulate
 from youbot_model import dynamics as dy
 from youbot_model.perturb import perturbed_model
 

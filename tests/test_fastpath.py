@@ -1,4 +1,4 @@
-"""The compiled kernels (control._fastpath) compute what the Python code computes.
+"""The compiled kernels (control.core.fastpath._ext) compute what the Python code computes.
 
 Each kernel is compared with the Python implementation it replaces (``fast=False``), step by
 step on seeded random states, in every configuration it implements: the controller's
@@ -19,13 +19,13 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
-from control import fastpath
-from control.adaptive import AdaptiveController
-from control.guidance import JacobianGuidance, TaskWeights
-from control.loop import CartesianLoop
-from control.plants import PinocchioPlant
-from control.scenarios import CIRCLE_START_DEG
-from control.trajectories import CartesianSample
+from control.core import fastpath
+from control.core.adaptive import AdaptiveController
+from control.core.guidance import JacobianGuidance, TaskWeights
+from control.core.loop import CartesianLoop
+from control.sim.plants import PinocchioPlant
+from control.experiments.scenarios import CIRCLE_START_DEG
+from control.core.trajectories import CartesianSample
 from youbot_model.exceptions import NonFiniteError, OptionError
 from youbot_model.perturb import perturbed_model
 
@@ -38,7 +38,7 @@ def test_the_kernels_are_built_for_this_pinocchio():
 
 
 def test_disabling_by_environment_is_reported():
-    code = "from control import fastpath; print(fastpath.available()); print(fastpath.REASON)"
+    code = "from control.core import fastpath; print(fastpath.available()); print(fastpath.REASON)"
     out = subprocess.run([sys.executable, "-c", code], env={**os.environ, "YOUBOT_FASTPATH": "0"},
                          check=True, capture_output=True, text=True).stdout.splitlines()  # fmt: skip
     assert out == ["False", "disabled by YOUBOT_FASTPATH=0"]
@@ -122,7 +122,7 @@ def _same_result(a, b):
     for x, y in zip(a[:4], b[:4], strict=True):
         np.testing.assert_allclose(x, y, rtol=1e-9, atol=1e-11)
     # σ_min and √det G come from the eigenvalues of G = JJᵀ, resolved to ~1e-8 (module
-    # docstring of control.guidance): at a singularity they are rounding noise in both codes
+    # docstring of control.core.guidance): at a singularity they are rounding noise in both codes
     assert a.manipulability == pytest.approx(b.manipulability, rel=1e-9, abs=1e-8)
     assert a.sigma_min == pytest.approx(b.sigma_min, rel=1e-9, abs=1e-8)
     assert a.damping == pytest.approx(b.damping, rel=1e-9, abs=1e-12)

@@ -1,4 +1,4 @@
-"""Fault injection (control.faults): simulate's sensor/actuator hooks do exactly what they say,
+"""Fault injection (control.experiments.faults): simulate's sensor/actuator hooks do exactly what they say,
 the sampled-loop norms agree with the continuous analysis, the a-priori criterion picks the
 primary matrix's bandwidth from the delayed loop's margin, a short primary matrix run fresh here
 (7 s, its bounds recomputed by the tool for that duration) keeps every row within its bound with
@@ -17,12 +17,12 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
-from control import faults as F
-from control.baselines import GravityCompensation
-from control.gains import sampled_error_matrix
-from control.plants import PinocchioPlant
-from control.simulation import SimConfig, simulate
-from control.trajectories import JointSample
+from control.experiments import faults as F
+from control.core.baselines import GravityCompensation
+from control.core.gains import sampled_error_matrix
+from control.sim.plants import PinocchioPlant
+from control.sim.simulation import SimConfig, simulate
+from control.core.trajectories import JointSample
 
 ROOT = Path(__file__).resolve().parents[1]
 T = F.PERIOD
@@ -265,8 +265,8 @@ def test_committed_rows_follow_from_their_numbers(doc):
 
 
 def _one_mode(lam, k, period, sigma_q, sigma_dq):
-    """The decoupled mode, computed here from control.gains.sampled_error_matrix (not from
-    control.faults): the error's response g to a unit acceleration held over one period, and
+    """The decoupled mode, computed here from control.core.gains.sampled_error_matrix (not from
+    control.experiments.faults): the error's response g to a unit acceleration held over one period, and
     with the noise n = (n_q, n_q̇) entering as the feedback of the measurement error, u = b n_q
     + a n_q̇ (a = λ + k, b = λk), the stationary σ_e of x⁺ = A x + Γ u (discrete Lyapunov) and
     the ℓ1 gain b‖g‖₁ from a bounded n_q."""

@@ -34,7 +34,7 @@ Properties, and what makes each check independent of the code under test:
    * ``description.check_model_inertias`` and ``set_parameter_vector`` accept every generated
      model, and refuse it (``ParameterError`` naming the joint) after one body is made invalid
      (mass ≤ 0 or NaN, a negative principal moment, the triangle inequality broken by 1e-6..1).
-3. Guidance (``control.guidance.JacobianGuidance``, kernel and Python) at random configurations
+3. Guidance (``control.core.guidance.JacobianGuidance``, kernel and Python) at random configurations
    and within 1e-6..1e-2 rad of the singular ones (elbow stretched, wrist aligned, candle), with
    targets up to 100 m away and rates up to 1e4: every output is finite, the flags match the
    numbers (``NEAR_SINGULAR`` ⇔ damping > 0 ≤ λ_max, ``JOINT_LIMIT`` ⇔ ``limited``), the
@@ -50,7 +50,7 @@ Properties, and what makes each check independent of the code under test:
    inertias) through ``load_urdf``.  Every case either loads into a model that an independent
    check finds valid (positive finite masses, valid inertias, finite placements, ordered limits,
    unit axes) or raises the documented ``DescriptionError`` / ``ParameterError`` naming the file.
-5. The safe state (``control.safety.SafeController``) behind an inner controller that returns
+5. The safe state (``control.core.safety.SafeController``) behind an inner controller that returns
    what the case says (torques up to 1e6 N·m, NaN, ±inf, or an exception), with good, NaN/inf,
    out-of-range and absurdly fast samples, bad references and missed cycles, under both
    policies: every torque returned is finite and within the model's effort limits (exactly),
@@ -75,10 +75,10 @@ from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
 import youbot_model as ym
-from control import fastpath
-from control.adaptive import AdaptiveController
-from control.guidance import Damping, GuidanceStatus, JacobianGuidance
-from control.trajectories import CartesianSample
+from control.core import fastpath
+from control.core.adaptive import AdaptiveController
+from control.core.guidance import Damping, GuidanceStatus, JacobianGuidance
+from control.core.trajectories import CartesianSample
 from strategies import (
     ANGLES,
     PI,
@@ -1028,7 +1028,7 @@ def test_load_urdf_on_mutated_files_loads_valid_models_or_raises_documented(fuzz
 
 
 # ============================================================================= 5. the safe state
-# SafeController (control.safety) behind an inner controller that returns whatever the case
+# SafeController (control.core.safety) behind an inner controller that returns whatever the case
 # says: a finite torque up to 1e6 N·m, NaN, ±inf, or an exception (a YoubotError, a LinAlgError, a
 # FloatingPointError).  The samples are good, NaN/inf, beyond the joint limits or absurdly fast;
 # the references good, NaN or far outside the limits; dt a period, a missed cycle (up to 40 T) or
@@ -1108,7 +1108,7 @@ _SAMPLE_KINDS = ("non_finite_sample", "position_range", "velocity_range")
 @fuzz(batch=25)
 @given(batches(SAFE_CALL, 25), SEEDS, st.booleans(), st.booleans())
 def _safe_cases(calls, seed, raising, rate_limited):
-    from control.safety import SafeController
+    from control.core.safety import SafeController
     from youbot_model.exceptions import SafetyError
 
     rng = np.random.default_rng(seed)

@@ -1,4 +1,4 @@
-"""Jacobian guidance (control.guidance) against independent references.
+"""Jacobian guidance (control.core.guidance) against independent references.
 
 References: numpy's SVD and pseudo-inverse, finite differences of Pinocchio's kinematics, the
 numpy-only screws module (exp/log on SO(3)), and the thesis' eq. (68) numbers.
@@ -16,7 +16,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import youbot_model as ym
-from control.guidance import (
+from control.core.guidance import (
     Damping,
     GuidanceStatus,
     JacobianGuidance,
@@ -28,7 +28,7 @@ from control.guidance import (
     unrealisable_rotation_axis,
     zyz_angles,
 )
-from control.trajectories import CartesianSample, ObjectCapture
+from control.core.trajectories import CartesianSample, ObjectCapture
 from youbot_model import screws as sc
 from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError, UnknownNameError, YoubotError
 

@@ -22,7 +22,7 @@ import pytest
 import yaml
 
 import youbot_model as ym
-from control.scenarios import frantic_reference
+from control.experiments.scenarios import frantic_reference
 from youbot_model import dynamics
 from youbot_model import identify as idf
 from youbot_model.exceptions import LogError, OptionError, ParameterError
@@ -300,7 +300,7 @@ def test_csv_with_ros_names_and_no_velocities(logs, model, base, tmp_path):
 def test_closed_loop_simulation_log(model, base, tmp_path):
     """Our log.npz as `youbot simulate frantic --out DIR` writes it (the nominal plant under the
     adaptive controller): no added noise, but the controller's torque ripple."""
-    from control.scenarios import run_scenario
+    from control.experiments.scenarios import run_scenario
 
     run_scenario("frantic", duration=12.0, out=tmp_path)
     res = idf.identify(tmp_path, model, base=base)  # the folder holding log.npz

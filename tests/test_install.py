@@ -1,5 +1,5 @@
 """The package installs as a wheel (not editable): it finds its URDFs inside the installation and
-its compiled kernels (control._fastpath, built into the wheel) load there."""
+its compiled kernels (control.core.fastpath._ext, built into the wheel) load there."""
 
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ def test_wheel_installs_and_loads_from_another_directory(tmp_path):
     out = subprocess.run(
         [str(py), "-c",
          "import youbot_model as ym; r = ym.load(); print(ym.urdf_path()); print(r.model.nq); "
-         "from control import fastpath; import control; print(fastpath.available()); "
+         "from control.core import fastpath; import control; print(fastpath.available()); "
          "print(control.__file__)"],
         cwd=elsewhere, check=True, capture_output=True, text=True,
     ).stdout.split()

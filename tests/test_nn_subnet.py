@@ -2,7 +2,7 @@
 
 * one step of the Lewis–Yeşildirek–Liu tuning laws written here by hand from the paper
   (Lewis, Yeşildirek & Liu 1996, IEEE TNN 7(2), the weight tuning theorem without the robustifying term, with
-  the constant output scaling S of control.adaptive) against the Python and the compiled code;
+  the constant output scaling S of control.core.adaptive) against the Python and the compiled code;
 * the compiled kernel against the Python code over many steps, the NN on;
 * boundedness of every weight over a long noise-free closed-loop run;
 * option validation;
@@ -23,10 +23,10 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
-from control import fastpath
-from control.adaptive import SUBNET_TORQUES_NN, AdaptiveController
-from control.plants import STRIBECK_STATIC_RATIO, STRIBECK_VELOCITY, PinocchioPlant
-from control.scenarios import frantic_reference, run_scenario
+from control.core import fastpath
+from control.core.adaptive import SUBNET_TORQUES_NN, AdaptiveController
+from control.sim.plants import STRIBECK_STATIC_RATIO, STRIBECK_VELOCITY, PinocchioPlant
+from control.experiments.scenarios import frantic_reference, run_scenario
 from youbot_model.exceptions import OptionError, UnknownNameError
 from youbot_model.perturb import perturbed_model
 
@@ -188,9 +188,9 @@ def test_compiled_equals_python_over_many_steps(record):
 def test_weights_stay_bounded_over_a_long_noise_free_run():
     """60 s of frantic with ±50 % parameter error and Stribeck friction: every weight bounded,
     the NN weights settled (their norms move < 5 % over the last 20 s), the error small."""
-    from control.plants import make_plant
-    from control.scenarios import NN_OPTIONS, get, make_controller
-    from control.simulation import SimConfig, simulate
+    from control.sim.plants import make_plant
+    from control.experiments.scenarios import NN_OPTIONS, get, make_controller
+    from control.sim.simulation import SimConfig, simulate
 
     robot = _robot()
     setup = get("frantic").build(robot)

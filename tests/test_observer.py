@@ -1,4 +1,4 @@
-"""The momentum observer, the contact detector and the push scenario (control.observer)."""
+"""The momentum observer, the contact detector and the push scenario (control.core.observer)."""
 
 from __future__ import annotations
 
@@ -12,11 +12,11 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
-from control.adaptive import AdaptiveController
-from control.baselines import PDGravity
-from control.observer import ContactDetector, MomentumObserver, tool_force
-from control.plants import PinocchioPlant
-from control.scenarios import CIRCLE_PUSH, run_scenario
+from control.core.adaptive import AdaptiveController
+from control.core.baselines import PDGravity
+from control.core.observer import ContactDetector, MomentumObserver, tool_force
+from control.sim.plants import PinocchioPlant
+from control.experiments.scenarios import CIRCLE_PUSH, run_scenario
 from youbot_model.exceptions import OptionError, ShapeError
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,4 +1,4 @@
-"""control.plants: the Pinocchio and MuJoCo plants against references and against each other.
+"""control.sim.plants: the Pinocchio and MuJoCo plants against references and against each other.
 
 References: a fine-step RK4 of ``pinocchio.aba`` (friction-free), energy conservation, static
 equilibria computed from Pinocchio's gravity and Jacobians, closed-form steady sliding speeds.
@@ -16,8 +16,8 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
-from control import plants
-from control.plants import MuJoCoPlant, PinocchioPlant, make_plant
+from control.sim import plants
+from control.sim.plants import MuJoCoPlant, PinocchioPlant, make_plant
 from youbot_model.exceptions import (
     DescriptionError,
     NonFiniteError,

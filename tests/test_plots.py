@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from control import plots
-from control.logs import load_log
+from control.viz import plots
+from control.sim.logs import load_log
 from viz_logs import synthetic_log
 from youbot_model.exceptions import LogError, OptionError, UnknownNameError
 
@@ -94,7 +94,7 @@ def test_the_figures_show_what_they_say(logs):
 
 
 def test_kinematic_logs_plot_what_they_have(tmp_path):
-    from control.kinematic import freedoms_pose_tracking
+    from control.experiments.kinematic import freedoms_pose_tracking
 
     res = freedoms_pose_tracking(duration=0.3, dt=2e-3)
     files = plots.plot_log(res, tmp_path)
@@ -131,7 +131,7 @@ def test_simulate_flags_and_the_plot_tool(logs, runs, tmp_path):
                          text=True)  # fmt: skip
     assert run.returncode == 2 and "field 'q': missing" in run.stderr and "Traceback" not in run.stderr
 
-    from control.cli import main
+    from control.apps.cli import main
 
     # PNG and SVG through the command line, for the 8-joint log
     argv = ["plot", str(logs["planar"]), "--out", str(tmp_path / "svg"), "--format", "svg", "--format", "png",

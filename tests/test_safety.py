@@ -1,4 +1,4 @@
-"""The SafeController (control.safety): each bad input gives the documented, finite, in-limit
+"""The SafeController (control.core.safety): each bad input gives the documented, finite, in-limit
 torque (hold = the believed model's gravity computed here with Pinocchio, clamp = the clipped
 demand) or the specific exception; adaptation frozen; events counted with their times."""
 
@@ -12,8 +12,8 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
-from control.adaptive import AdaptiveController
-from control.safety import KINDS, SafeController
+from control.core.adaptive import AdaptiveController
+from control.core.safety import KINDS, SafeController
 from youbot_model.exceptions import NonFiniteError, OptionError, SafetyError, ShapeError, UnknownNameError
 from youbot_model.perturb import perturbed_model
 
@@ -319,11 +319,11 @@ def test_a_cartesian_loop_holds_on_a_nan_sample_the_guidance_never_sees():
     """circle90 (Cartesian, thesis ch. 4) with a NaN encoder reading at two periods: the
     guidance would raise on it; through guided_targets the SafeController holds and resumes,
     the run completes, every torque finite and within the limits."""
-    from control import scenarios
-    from control.faults import Corrupt
-    from control.guidance import JacobianGuidance
-    from control.plants import make_plant
-    from control.simulation import SimConfig, simulate
+    from control.experiments import scenarios
+    from control.experiments.faults import Corrupt
+    from control.core.guidance import JacobianGuidance
+    from control.sim.plants import make_plant
+    from control.sim.simulation import SimConfig, simulate
 
     sc = scenarios.get("circle90")
     robot = ym.load(sc.base)
@@ -353,8 +353,8 @@ def test_a_cartesian_loop_holds_on_a_nan_sample_the_guidance_never_sees():
 def test_a_guidance_error_is_an_event_and_holds(models):
     """A non-finite Cartesian sample makes the guidance raise: guided_targets hands the error
     to the next torque() call, which counts ``guidance_error`` at that call's time and holds."""
-    from control.guidance import JacobianGuidance
-    from control.trajectories import CartesianSample
+    from control.core.guidance import JacobianGuidance
+    from control.core.trajectories import CartesianSample
 
     model, believed = models
     safe = SafeController(_adaptive(models), believed)

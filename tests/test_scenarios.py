@@ -9,11 +9,11 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
-from control import scenarios
-from control.adaptive import AdaptiveController
-from control.cli import main
-from control.plants import PinocchioPlant
-from control.simulation import SimConfig, simulate
+from control.experiments import scenarios
+from control.core.adaptive import AdaptiveController
+from control.apps.cli import main
+from control.sim.plants import PinocchioPlant
+from control.sim.simulation import SimConfig, simulate
 from youbot_model import dynamics as dy
 from youbot_model.perturb import perturbed_model
 

@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from control.cli import main
+from control.apps.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 

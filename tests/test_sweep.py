@@ -1,4 +1,4 @@
-"""control.sweep / tools/sweep.py: the design, one run, the table, resuming, the Dask cluster."""
+"""control.experiments.sweep / tools/sweep.py: the design, one run, the table, resuming, the Dask cluster."""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import youbot_model as ym
-from control import sweep
-from control.sweep import RunSpec, Span
+from control.experiments import sweep
+from control.experiments.sweep import RunSpec, Span
 
 ROOT = Path(__file__).resolve().parents[1]
 

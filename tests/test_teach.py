@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 
 import youbot_model as ym
-from control import scenarios
-from control.hand import HandOnPlant, HandPath, VirtualHand, push_path
-from control.plants import make_plant
-from control.safety import SafeController
-from control.teach import POSITION_MARGIN, RECORD_TOLERANCE, Limits, limit_margins, main, smooth_within_limits
-from control.trajectories import smooth_step
+from control.experiments import scenarios
+from control.sim.hand import HandOnPlant, HandPath, VirtualHand, push_path
+from control.sim.plants import make_plant
+from control.core.safety import SafeController
+from control.experiments.teach import POSITION_MARGIN, RECORD_TOLERANCE, Limits, limit_margins, main, smooth_within_limits
+from control.core.trajectories import smooth_step
 
 TOOL = Path(__file__).resolve().parents[1] / "tools" / "teach.py"
 MODEL = ym.load("fixed").model

@@ -1,4 +1,4 @@
-"""Tests of control.trajectories: exact derivatives (by central differences), bounds, filter."""
+"""Tests of control.core.trajectories: exact derivatives (by central differences), bounds, filter."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from control.trajectories import (
+from control.core.trajectories import (
     PROFILES,
     CartesianSample,
     Circle,
@@ -92,7 +92,7 @@ def test_smooth_step_ends_integral_and_derivatives(profile):
 @pytest.mark.parametrize("profile", PROFILES)
 def test_cell_maxima_are_the_maxima_on_each_cell(profile):
     """The per-cell maxima behind Excitation's fade-in bounds: upper bounds, and attained."""
-    from control.trajectories import _cell_maxima
+    from control.core.trajectories import _cell_maxima
 
     cells = 64
     hi, s_max, ds_max, dds_max = _cell_maxima(profile, cells)

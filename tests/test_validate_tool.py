@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 import youbot_model as ym
-from control.cli import main
+from control.apps.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -40,8 +40,8 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
-from control import viz
-from control.logs import load_log
+from control.viz import playback as viz
+from control.sim.logs import load_log
 from viz_logs import synthetic_log
 from youbot_model.exceptions import LogError, OptionError
 
@@ -247,7 +247,7 @@ def test_window_and_speed_options(log8, tmp_path):
 
 
 def test_kinematic_logs_play(tmp_path):
-    from control.kinematic import object_capture_line
+    from control.experiments.kinematic import object_capture_line
 
     res = object_capture_line(duration=0.6, dt=2e-3)
     info = viz.write_html(res, tmp_path / "k.html")
@@ -338,7 +338,7 @@ def _run(*argv: str) -> subprocess.CompletedProcess:
 
 
 def test_malformed_logs_name_the_missing_field(log8, tmp_path, capsys):
-    from control.cli import main
+    from control.apps.cli import main
 
     arrays = dict(np.load(log8))
     no_q = tmp_path / "no_q.npz"

@@ -11,9 +11,9 @@ import pytest
 from scipy.linalg import null_space
 
 import youbot_model as ym
-from control import scenarios
-from control.trajectories import Circle
-from control.yielding import (
+from control.experiments import scenarios
+from control.core.trajectories import Circle
+from control.experiments.yielding import (
     LAMBDA,
     YIELD_CIRCLE,
     YIELD_DIRECTION,
@@ -260,7 +260,7 @@ def test_yielding_goal_adds_its_offset_to_any_cartesian_reference():
 
 
 def test_bad_arguments_raise_errors_that_name_them():
-    """Every public constructor and function of control.yielding refuses what is not a number, out
+    """Every public constructor and function of control.experiments.yielding refuses what is not a number, out
     of range, of the wrong shape or an unknown frame, naming the argument and the value."""
     model = ym.load("yaw").model
     circle = Circle([0.3, 0.0, 0.3], 0.05, 2.0)

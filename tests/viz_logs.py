@@ -1,6 +1,6 @@
 """Cheap, realistic logs for the playback and plot tests (helpers, not tests).
 
-:func:`synthetic_log` writes a closed-loop log in exactly :func:`control.scenarios.save`'s layout
+:func:`synthetic_log` writes a closed-loop log in exactly :func:`control.experiments.scenarios.save`'s layout
 for any variant (5, 6 or 8 joints) without running a controller: every joint swings by
 ``amplitude`` [rad] about the circle's start pose, the desired motion leads by a small decaying
 error, the tool poses are the model's forward kinematics, the torques are the model's inverse
@@ -15,8 +15,8 @@ import numpy as np
 import pinocchio as pin
 
 import youbot_model as ym
-from control.scenarios import CIRCLE_START_DEG, save
-from control.simulation import SimResult
+from control.experiments.scenarios import CIRCLE_START_DEG, save
+from control.sim.simulation import SimResult
 from youbot_model import dynamics
 
 

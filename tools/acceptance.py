@@ -2,7 +2,7 @@
 """Run the closed-loop acceptance matrix of the adaptive controller and print it as a table.
 
 Usage: ``python tools/acceptance.py [--quick] [--json FILE] [--only NAME ...]``.  Each row is one
-``control.scenarios.run_scenario`` call (the same as ``tools/simulate.py``); ``--quick`` shortens
+``control.experiments.scenarios.run_scenario`` call (the same as ``tools/simulate.py``); ``--quick`` shortens
 every run ten-fold (for a smoke test).  This takes about 15 minutes on a 2-core machine.
 """
 
@@ -12,8 +12,8 @@ import json
 import sys
 import time
 
-from control.scenarios import run_scenario
-from youbot_model.tool_parser import ToolParser
+from control.experiments.scenarios import run_scenario
+from control.apps.parser import ToolParser
 
 #: (label, scenario, plant, controller, period [s], jitter [s], duration [s])
 RUNS = [

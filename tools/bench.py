@@ -4,12 +4,12 @@ control step, regressor, kinematics and plant steps next to the numpy thesis for
 closed-loop real-time factor of ``frantic``.
 
 Usage: ``python tools/bench.py [--quick] [--json FILE] [--repeat N] [--sim-duration S]
-[--base fixed|planar] [--profile N]``.  See :mod:`control.bench`.
+[--base fixed|planar] [--profile N]``.  See :mod:`control.experiments.bench`.
 """
 
 import sys
 
-from control.bench import main
+from control.experiments.bench import main
 
 if __name__ == "__main__":
     sys.exit(main())

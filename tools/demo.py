@@ -7,7 +7,7 @@ the ``circle90`` scenario under adaptive control, prints a summary table and wri
 Exit status 0 when the run is stable, 1 when not, 2 for a user error.
 """
 
-from control.cli import run_tool
+from control.apps.cli import run_tool
 
 if __name__ == "__main__":
     run_tool("demo")

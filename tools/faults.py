@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Fault injection: every fault × plant under the SafeController (see :mod:`control.faults`),
+"""Fault injection: every fault × plant under the SafeController (see :mod:`control.experiments.faults`),
 on the primary task (headroom by an a-priori criterion, printed first) and the stress task
 (frantic, at the torque limits).
 
@@ -19,7 +19,7 @@ missing or ill-typed field — the line names the file and the field).
 
 import sys
 
-from control.faults import main
+from control.experiments.faults import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -41,10 +41,10 @@ from pathlib import Path
 import numpy as np
 
 import youbot_model as ym
-from control.cli import _arg_type, _json_default
+from control.apps.cli import _arg_type, _json_default
 from youbot_model import dynamics
 from youbot_model import identify as idf
-from youbot_model.tool_parser import USER_ERRORS, ToolParser, non_negative_int, report_user_error
+from control.apps.parser import USER_ERRORS, ToolParser, non_negative_int, report_user_error
 from youbot_model.validate import validate_model
 
 _positive = _arg_type(float, lambda v: math.isfinite(v) and v > 0, "a positive number")
@@ -94,7 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def synthesize(out: Path, perturb: float, noise: float, seed: int, duration: float) -> tuple[Path, Path]:
     """The acceptance experiment's logs (see the module docstring); returns (train, holdout)."""
-    from control.scenarios import frantic_reference
+    from control.experiments.scenarios import frantic_reference
 
     model = ym.load("fixed").model
     true = idf.perturbed_robot(model, perturb, seed)

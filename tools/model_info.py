@@ -4,7 +4,7 @@
 Usage: ``python tools/model_info.py [--base fixed|yaw|planar] [--params kuka|thesis|PATH]``.
 """
 
-from control.cli import run_tool
+from control.apps.cli import run_tool
 
 if __name__ == "__main__":
     run_tool("info")

@@ -10,7 +10,7 @@ writes one self-contained page that opens from disk.  Exit status 0, 2 for a use
 (malformed log, port taken, bad option).
 """
 
-from control.cli import run_tool
+from control.apps.cli import run_tool
 
 if __name__ == "__main__":
     run_tool("play")

@@ -7,7 +7,7 @@ subnet, the torques against their limits and a summary sheet, one file each.  Ex
 2 for a user error (e.g. a malformed log).
 """
 
-from control.cli import run_tool
+from control.apps.cli import run_tool
 
 if __name__ == "__main__":
     run_tool("plot")

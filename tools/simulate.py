@@ -7,7 +7,7 @@ Usage: ``python tools/simulate.py SCENARIO [--plant pinocchio|mujoco] [--control
 when the run is stable, 1 when not, 2 for a user error.
 """
 
-from control.cli import run_tool
+from control.apps.cli import run_tool
 
 if __name__ == "__main__":
     run_tool("simulate")

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Gain maps: sweep the adaptive controller's gains over a scenario and draw the stability and
-final-error maps (see :mod:`control.sweep`).
+final-error maps (see :mod:`control.experiments.sweep`).
 
 Usage: ``python tools/sweep.py [--bandwidth 5:2000:25] [--gains inertia,diagonal]
 [--period 0.001,0.0025] [--perturb 0,0.5] [--zeta 1] [--gamma 200] [--kappa 1e-8]
@@ -12,7 +12,7 @@ status 0 when every run is in the table, 1 when some are pending, 2 for a user e
 
 import sys
 
-from control.sweep import main
+from control.experiments.sweep import main
 
 if __name__ == "__main__":
     sys.exit(main())

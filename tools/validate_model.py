@@ -6,7 +6,7 @@ Usage: ``python tools/validate_model.py [--base B] [--params P] [--urdf PATH [--
 user error.
 """
 
-from control.cli import run_tool
+from control.apps.cli import run_tool
 
 if __name__ == "__main__":
     run_tool("validate")

@@ -5,8 +5,8 @@ Public names (import from here)::
     from control import JacobianGuidance, AdaptiveController, CartesianLoop
 """
 
-from control.adaptive import AdaptiveController
-from control.guidance import (
+from control.core.adaptive import AdaptiveController
+from control.core.guidance import (
     GuidanceResult,
     GuidanceStatus,
     JacobianGuidance,
@@ -14,8 +14,8 @@ from control.guidance import (
     UnreachableError,
     UnreachableWarning,
 )
-from control.loop import CartesianLoop
-from control.trajectories import (
+from control.core.loop import CartesianLoop
+from control.core.trajectories import (
     CartesianSample,
     Circle,
     Excitation,

@@ -31,7 +31,7 @@ from youbot_model.params import (
     params_path,
     urdf_dir,
 )
-from youbot_model.tool_parser import ToolParser
+from control.apps.parser import ToolParser
 
 #: Base variants: welded to the ground, yaw only (thesis' 6-joint case), planar x-y-yaw (8 joints).
 BASES: tuple[str, ...] = ("fixed", "yaw", "planar")

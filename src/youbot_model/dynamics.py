@@ -367,7 +367,7 @@ def _reference_args(model: pin.Model, q, dq, dq_r, ddq_r) -> tuple[np.ndarray, .
 def _slotine_li(model: pin.Model, data: pin.Data, q: np.ndarray, dq: np.ndarray, dq_r: np.ndarray,
                 ddq_r: np.ndarray) -> np.ndarray:  # fmt: skip
     """:func:`slotine_li_regressor` without the input checks, for callers that checked them
-    (the control loop: :class:`control.adaptive.AdaptiveController`).  The arguments must be
+    (the control loop: :class:`control.core.adaptive.AdaptiveController`).  The arguments must be
     finite float64 vectors of the right lengths; nothing is verified here."""
     reg = pin.computeJointTorqueRegressor
     v = dq + dq_r

@@ -126,13 +126,13 @@ class PortInUseError(YoubotError, OSError):
 
 
 class SafetyError(YoubotError, RuntimeError):
-    """A :class:`control.safety.SafeController` cannot return a safe torque, so the loop must stop
+    """A :class:`control.core.safety.SafeController` cannot return a safe torque, so the loop must stop
     (no torque is returned): a bad sample, reference or demand with ``policy="raise"``, a missed
     cycle with ``on_missed="raise"``, or a bad *first* sample under any policy (there is no good
     configuration to hold yet).
 
     Attributes:
-        event: the :class:`control.safety.SafetyEvent` (time [s], kind, joint, value, detail).
+        event: the :class:`control.core.safety.SafetyEvent` (time [s], kind, joint, value, detail).
     """
 
     def __init__(self, event: object):

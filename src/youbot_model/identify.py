@@ -26,7 +26,7 @@ fixed-base arm (``youbot_model.load("fixed")``) body i is ``arm_link_i`` merged 
 fixed to it: body 5 is ``arm_link_5`` + the gripper palm + the two (locked) fingers;
 ``arm_link_0`` is welded to the world and has no parameters.  The Coulomb sign is smoothed as
 ``tanh(q̇ / w)`` with ``w`` = :data:`COULOMB_WIDTH` = 1e-3 rad/s by default, the law of
-:class:`control.plants.PinocchioPlant` (below ``w`` the Coulomb torque is a steep viscous one).
+:class:`control.sim.plants.PinocchioPlant` (below ``w`` the Coulomb torque is a steep viscous one).
 
 Signal processing (:func:`prepare`), all zero-phase
 --------------------------------------------------
@@ -163,7 +163,7 @@ __all__ = [
 DEFAULT_CUTOFF = 10.0
 #: Default filter order (of the one-way filter; forwards-backwards squares its magnitude).
 DEFAULT_ORDER = 4
-#: Width ``w`` of the smoothed Coulomb sign ``tanh(q̇ / w)`` [rad/s], as control.plants.PinocchioPlant.
+#: Width ``w`` of the smoothed Coulomb sign ``tanh(q̇ / w)`` [rad/s], as control.sim.plants.PinocchioPlant.
 COULOMB_WIDTH = 1e-3
 #: Level of the χ² test of the WLS estimate's physical consistency.
 CONSISTENCY_LEVEL = 0.999
@@ -223,7 +223,7 @@ CSV_TIME = ("t", "time")
 def load_recording(source: object, joint_names: tuple[str, ...] | None = None) -> Recording:
     """Read a logged run from a ``.npz`` or ``.csv`` file, a mapping, or pass a Recording through.
 
-    ``.npz`` (``control.scenarios.save``, :func:`synthetic_log`): arrays ``t`` (N,) [s], ``q``,
+    ``.npz`` (``control.experiments.scenarios.save``, :func:`synthetic_log`): arrays ``t`` (N,) [s], ``q``,
     ``dq``, ``tau`` (N, n) [rad, rad/s, N·m]; optional ``joint_names`` (n,) and ``tau_noise_std``
     (n,) [N·m].  A mapping (e.g. ``SimResult.log``) is read the same way.
 
@@ -1314,7 +1314,7 @@ def synthetic_log(
     Args:
         model: the true robot.
         reference: a joint trajectory with ``sample_many(times) -> (q, dq, ddq)`` (e.g.
-            ``control.scenarios.frantic_reference(model, seed)``).
+            ``control.experiments.scenarios.frantic_reference(model, seed)``).
         duration: length [s]; rate: sampling rate [Hz].
         noise: noise standard deviation as a fraction of each joint's effort limit.
         seed: seed of the noise.

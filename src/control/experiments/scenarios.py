@@ -12,14 +12,14 @@ frantic        5      joint-space excitation (finite Fourier series), the hardwa
 hold           5      gravity compensation only while a 5 N push moves the arm (hand guiding)
 push           6      circle90 with a 5 N push at the tool for 0.3 s (the observer's test)
 teach          5      hand-guided gravity compensation recorded, smoothed within the joint
-                      limits, replayed by the adaptive controller (:mod:`control.teach`)
+                      limits, replayed by the adaptive controller (:mod:`control.experiments.teach`)
 yield          6      circle20 pushed 5 cm by a hand, with and without a yielding goal
-                      (admittance on the observer's force, :mod:`control.yielding`)
+                      (admittance on the observer's force, :mod:`control.experiments.yielding`)
 =============  =====  =================================================================
 
 ``run_scenario("frantic", plant="mujoco", controller="adaptive", perturb=0.5)`` builds the model,
-the plant, the controller and the reference, runs :func:`control.simulation.simulate` and returns
-the :class:`~control.simulation.SimResult` with the scenario's metrics; with ``out=DIR`` it also
+the plant, the controller and the reference, runs :func:`control.sim.simulation.simulate` and returns
+the :class:`~control.sim.simulation.SimResult` with the scenario's metrics; with ``out=DIR`` it also
 writes ``DIR/log.npz`` and ``DIR/result.json``.
 """
 
@@ -36,16 +36,16 @@ import numpy as np
 import pinocchio as pin
 
 import youbot_model as ym
-from control.adaptive import AdaptiveController
-from control.baselines import ComputedTorque, GravityCompensation, PDGravity
-from control.ik import solve_pose
-from control.simulation import Disturbance, SimConfig, SimResult, simulate
-from control.trajectories import Circle, Excitation, JointSample, Line
+from control.core.adaptive import AdaptiveController
+from control.core.baselines import ComputedTorque, GravityCompensation, PDGravity
+from control.core.ik import solve_pose
+from control.sim.simulation import Disturbance, SimConfig, SimResult, simulate
+from control.core.trajectories import Circle, Excitation, JointSample, Line
 from youbot_model.exceptions import OptionError, UnknownNameError
 from youbot_model.perturb import perturbed_model
 
 #: The plants' Coulomb laws as a controller "with nominal weights" knows them: the Pinocchio
-#: plant smooths the sign as tanh(q̇ / 1e-3 rad/s) (control.plants default); MuJoCo's friction
+#: plant smooths the sign as tanh(q̇ / 1e-3 rad/s) (control.sim.plants default); MuJoCo's friction
 #: loss is a constraint (true stiction), a sign that a width of 1e-4 rad/s approximates.
 NOMINAL_COULOMB_WIDTH = {"pinocchio": 1e-3, "mujoco": 1e-4}
 
@@ -169,7 +169,7 @@ def frantic_reference(model: pin.Model, seed: int = 0) -> Excitation:
 
 
 #: Thesis-convention arm angles [deg] of the ``moderate`` excitation's centre (the fault matrix's
-#: primary task, :mod:`control.faults`): closer to upright than ``frantic``'s, so that the
+#: primary task, :mod:`control.experiments.faults`): closer to upright than ``frantic``'s, so that the
 #: shoulder's and elbow's gravity leave room for a 0.5 kg payload.
 MODERATE_CENTER_DEG = [0.0, 10.0, 50.0, -55.0, 0.0]
 #: Velocity bounds [rad/s] of the moderate excitation per arm joint (0: the joint is held at the
@@ -201,7 +201,7 @@ class HeldJoints:
 def moderate_reference(model: pin.Model, seed: int = 0) -> HeldJoints:
     """A slower, smaller ``frantic``: the same 5-harmonic, 10 s excitation around
     :data:`MODERATE_CENTER_DEG` with |q̇| ≤ :data:`MODERATE_VMAX` (≤ 32 % of the URDF's 1.57 rad/s),
-    |q̈| ≤ 1 rad/s², arm_joint_5 held (the primary task of :mod:`control.faults`)."""
+    |q̈| ≤ 1 rad/s², arm_joint_5 held (the primary task of :mod:`control.experiments.faults`)."""
     q0 = _arm_pose(model, MODERATE_CENTER_DEG)
     vmax = np.ones(model.nv)
     idx = [model.joints[model.getJointId(n)].idx_v for n in ym.ARM_JOINTS]
@@ -260,27 +260,27 @@ def _hold(robot: pin.RobotWrapper) -> Setup:
 
 def _teach_build(robot: pin.RobotWrapper) -> Setup:
     """``teach``'s start: the arm resting at the teaching pose (the runs: :func:`_teach_run`)."""
-    from control.teach import TEACH_START_DEG
+    from control.experiments.teach import TEACH_START_DEG
 
     q0 = _arm_pose(robot.model, list(TEACH_START_DEG))
     return Setup(_Hold(q0), q0, np.zeros(robot.model.nv), False)
 
 
 def _teach_run(**options: Any) -> SimResult:
-    from control.teach import run_teach
+    from control.experiments.teach import run_teach
 
     return run_teach(**options)
 
 
 def _yield_build(robot: pin.RobotWrapper) -> Setup:
     """``yield``'s goal without the push (the runs: :func:`_yield_run`)."""
-    from control.yielding import YIELD_CIRCLE
+    from control.experiments.yielding import YIELD_CIRCLE
 
     return _circle(*YIELD_CIRCLE)(robot)
 
 
 def _yield_run(**options: Any) -> SimResult:
-    from control.yielding import run_yield
+    from control.experiments.yielding import run_yield
 
     return run_yield(**options)
 
@@ -385,15 +385,15 @@ def run_scenario(
         out: directory for ``log.npz`` and ``result.json``.
         params: the plant's parameter set (the truth).
         controller_options: extra options of the adaptive controller.
-        observer: run the momentum observer and contact detector (:mod:`control.observer`) on
+        observer: run the momentum observer and contact detector (:mod:`control.core.observer`) on
             the controller's model estimate and add ``detected``, ``detection_latency_s``,
             ``direction_error_deg``, ``false_alarms`` to the metrics (default: on for ``push``).
         rich_friction: plant friction richer than the controllers' viscous + Coulomb model: the
             Stribeck law on the Pinocchio plant (``PinocchioPlant(friction="stribeck")``, F_s =
             1.5 F_c, v_s = 0.05 rad/s); MuJoCo's friction loss is a true stiction in any case.
-        **sim_options: extra :class:`~control.simulation.SimConfig` fields (noise_q, ...).
+        **sim_options: extra :class:`~control.sim.simulation.SimConfig` fields (noise_q, ...).
     """
-    from control.plants import make_plant
+    from control.sim.plants import make_plant
 
     sc = get(name)
     kind = controller or sc.controller
@@ -418,14 +418,14 @@ def run_scenario(
                            **(controller_options or {}))  # fmt: skip
     guidance = None
     if setup.cartesian:
-        from control.guidance import JacobianGuidance
+        from control.core.guidance import JacobianGuidance
 
         guidance = JacobianGuidance(robot.model, TOOL)
     config = SimConfig(duration=duration or sc.duration, period=period, jitter=jitter, seed=seed,
                        disturbances=setup.disturbances, **sim_options)  # fmt: skip
     watch = None
     if observer or (observer is None and name == "push"):
-        from control.observer import ObserverRun
+        from control.core.observer import ObserverRun
 
         watch = ObserverRun(ctrl, robot.model, setup.disturbances, period)
     plant_options = {"friction": "stribeck"} if rich_friction and plant == "pinocchio" else {}

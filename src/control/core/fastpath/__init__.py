@@ -1,19 +1,19 @@
 """The compiled hot path of the control loop (issue 7), and when it is used.
 
-:mod:`control._fastpath` is a C++ extension built with the package (``setup.py``) against the
+:mod:`control.core.fastpath._ext` is a C++ extension built with the package (``setup.py``) against the
 headers of the installed Pinocchio (the ``pin`` wheel, header-only use plus its
 ``libpinocchio_default`` instantiations) and pybind11.  It holds three kernels, each the same
 arithmetic as the Python code it replaces, one call per control period instead of dozens of
 Python and numpy calls (the profile of issue 7: 40 % of a Python step was numpy's per-call
 overhead, 36 % the interpreter, 8 % Pinocchio itself):
 
-* :class:`AdaptiveKernel`: :meth:`control.adaptive.AdaptiveController.torque` (thesis eqs.
+* :class:`AdaptiveKernel`: :meth:`control.core.adaptive.AdaptiveController.torque` (thesis eqs.
   43, 49, 57, 61–64): K_v = k M̂(q), the Slotine–Li regressor (two or four joint-torque-regressor
   calls), the friction subnet, saturation and the weight update;
-* :class:`GuidanceKernel`: :meth:`control.guidance.JacobianGuidance.update` with the ``"log"``
+* :class:`GuidanceKernel`: :meth:`control.core.guidance.JacobianGuidance.update` with the ``"log"``
   orientation error and every model joint solved (thesis eqs. 10, 13, 18, 21, 22, 72):
   kinematics, J, J̇q̇, damped least squares, joint-limit clamping, the residual;
-* :class:`PlantKernel`: :class:`control.plants.PinocchioPlant`'s integrator (ABA, implicit
+* :class:`PlantKernel`: :class:`control.sim.plants.PinocchioPlant`'s integrator (ABA, implicit
   friction, Newton at the kink of tanh) without external wrenches.
 
 The Python classes keep every option check, error and report; they call a kernel only in the
@@ -41,13 +41,13 @@ _TYPES = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2, "JointModelPX
           "JointModelPZ": 5, "JointModelRevoluteUnaligned": 6, "JointModelPrismaticUnaligned": 7}  # fmt: skip
 
 try:
-    from control import _fastpath as ext
+    from control.core.fastpath import _ext as ext
 except ImportError as exc:  # built without the extension (YOUBOT_BUILD_EXTENSION=0) or no compiler
     ext = None
-    REASON = f"the compiled extension control._fastpath is not available ({exc})"
+    REASON = f"the compiled extension control.core.fastpath._ext is not available ({exc})"
 else:
     if ext.PINOCCHIO_VERSION != pin.__version__:
-        REASON = (f"control._fastpath was built against Pinocchio {ext.PINOCCHIO_VERSION}, this is "
+        REASON = (f"control.core.fastpath._ext was built against Pinocchio {ext.PINOCCHIO_VERSION}, this is "
                   f"{pin.__version__}: reinstall the package")  # fmt: skip
         ext = None
     else:

@@ -10,8 +10,8 @@ whose displacement is added to the Cartesian goal::
 
 (``Ṗ u`` neglected in the last).
 
-* ``F̂`` [N] (world): :func:`control.observer.tool_force` of the contact torque τ̂_c of the
-  :class:`~control.observer.ContactDetector` while it declares a contact, zero otherwise (and
+* ``F̂`` [N] (world): :func:`control.core.observer.tool_force` of the contact torque τ̂_c of the
+  :class:`~control.core.observer.ContactDetector` while it declares a contact, zero otherwise (and
   zero below a deadband ``F_0``): the arm reacts only to what the detector calls a push, not to
   its own model error.
 * ``M_a`` [kg], ``D_a`` [N·s/m]: the virtual mass and damper.  Steadily pushed at F the goal
@@ -37,10 +37,10 @@ symmetric P with eigenvalues in ``[p_min, p_max]`` turns a vector by at most
 direction d is at most ``max_t ∠(F̂(t), d) + max_k θ_P(q_k)`` (:meth:`YieldingGoal.angle_bound`).
 
 :class:`YieldingGoal` wraps any Cartesian reference (``sample(t)`` returns the revised
-:class:`~control.trajectories.CartesianSample`) and is the simulation's ``on_step`` hook (it runs
-the :class:`~control.observer.ObserverRun` given to it, then the admittance).  :func:`run_yield`
-is the ``yield`` scenario (:mod:`control.scenarios`): the same push by a
-:class:`~control.hand.VirtualHand`, once with the goal yielding and once without.  Units: SI;
+:class:`~control.core.trajectories.CartesianSample`) and is the simulation's ``on_step`` hook (it runs
+the :class:`~control.core.observer.ObserverRun` given to it, then the admittance).  :func:`run_yield`
+is the ``yield`` scenario (:mod:`control.experiments.scenarios`): the same push by a
+:class:`~control.sim.hand.VirtualHand`, once with the goal yielding and once without.  Units: SI;
 every vector in the world frame.
 
 Argument checks (every public constructor and function): a mass, damping, deadband, λ, time or
@@ -59,8 +59,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from control.observer import ObserverRun, tool_force
-from control.trajectories import CartesianSample
+from control.core.observer import ObserverRun, tool_force
+from control.core.trajectories import CartesianSample
 from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError, UnknownNameError
 from youbot_model.validation import as_matrix, as_positive, as_seed, as_vector
 
@@ -211,14 +211,14 @@ class YieldingGoal:
     Args:
         reference: the Cartesian trajectory (``sample(t) -> CartesianSample``, world frame).
         model: the robot model (the tool Jacobian of P and of the force estimate).
-        watch: the :class:`~control.observer.ObserverRun` that feels the push (called first at
+        watch: the :class:`~control.core.observer.ObserverRun` that feels the push (called first at
             every step).
         admittance: the :class:`Admittance` (default ``Admittance()``).
         frame: the tool frame.
         enabled: False: run the observer but never move the goal (the stiff comparison run).
         hold_orientation, damping: of :func:`movable_directions` (λ [m]).
 
-    Use it as both the reference and the ``on_step`` hook of :func:`control.simulation.simulate`.
+    Use it as both the reference and the ``on_step`` hook of :func:`control.sim.simulation.simulate`.
 
     Raises:
         UnknownNameError: ``frame`` is not a frame of ``model`` (the message lists the valid ones);
@@ -349,11 +349,11 @@ def _run_one(robot: pin.RobotWrapper, plant: str, enabled: bool, period: float, 
              ) -> tuple[Any, ...]:  # fmt: skip
     """One run of the ``yield`` scenario (goal yielding or not): (result, goal, hand plant, observer
     run, push direction)."""
-    from control.guidance import JacobianGuidance
-    from control.hand import HandOnPlant, VirtualHand, push_path
-    from control.plants import make_plant
-    from control.scenarios import TOOL, _circle, make_controller
-    from control.simulation import Disturbance, SimConfig, simulate
+    from control.core.guidance import JacobianGuidance
+    from control.sim.hand import HandOnPlant, VirtualHand, push_path
+    from control.sim.plants import make_plant
+    from control.experiments.scenarios import TOOL, _circle, make_controller
+    from control.sim.simulation import Disturbance, SimConfig, simulate
     from youbot_model.perturb import perturbed_model
 
     model = robot.model
@@ -405,7 +405,7 @@ def run_yield(plant: str = "pinocchio", controller: str = "adaptive", period: fl
       it would add to the wrist's gravity load (86 % of joint 4's effort on this circle).
 
     Returns:
-        a :class:`~control.simulation.SimResult`: the yielding run's log (+ ``hand_*``,
+        a :class:`~control.sim.simulation.SimResult`: the yielding run's log (+ ``hand_*``,
         ``yield_*``, ``observer_*``, and the stiff run's ``stiff_hand_force``, ``stiff_tool_pos``)
         and metrics: the yielding run's (stable, errors, torque ratio ...);
 
@@ -422,7 +422,7 @@ def run_yield(plant: str = "pinocchio", controller: str = "adaptive", period: fl
           ``false_alarms``, ``contacts`` (yielding run) and ``stiff_*`` of the other run.
     """
     import youbot_model as ym
-    from control.simulation import SimResult
+    from control.sim.simulation import SimResult
 
     if controller != "adaptive":
         raise OptionError(f"controller: the yield scenario needs 'adaptive' (the observer reads its model "

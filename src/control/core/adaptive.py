@@ -29,10 +29,10 @@ Weight structures (``structure=``):
   updated with its own regressor.  Three times the inertial parameters and four regressor calls.
 
 Feedback: ``Λ = λ I`` and ``K_v = k M̂(q)`` shaped by the controller's initial inertia model (see
-:mod:`control.gains`: joint-by-joint gains go unstable in discrete time on the youBot's wrist).
+:mod:`control.core.gains`: joint-by-joint gains go unstable in discrete time on the youBot's wrist).
 Adaptation gains ``Γ = γ diag(s²)`` scale with the size ``s`` of each parameter
-(:func:`control.gains.parameter_scales`), capped so that no weight adapts faster than
-``adaptation_time`` on the inertia it acts on (:func:`control.gains.adaptation_gains`: a
+(:func:`control.core.gains.parameter_scales`), capped so that no weight adapts faster than
+``adaptation_time`` on the inertia it acts on (:func:`control.core.gains.adaptation_gains`: a
 friction weight of the 2e-4 kg·m² wrist would otherwise adapt in 0.1 ms and burst the loop).
 
 Learned residual subnet (thesis ch. 5, "Future Work": "a multilayer sigmoid activation network
@@ -82,9 +82,9 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 
-from control import fastpath
-from control.controller import StepInfo, TorqueController
-from control.gains import SHAPINGS, GainDesign, adaptation_gains, design_gains, parameter_scales
+from control.core import fastpath
+from control.core.controller import StepInfo, TorqueController
+from control.core.gains import SHAPINGS, GainDesign, adaptation_gains, design_gains, parameter_scales
 from youbot_model import dynamics
 from youbot_model.exceptions import OptionError, ShapeError, UnknownNameError
 from youbot_model.validation import as_seed, is_integer, is_real
@@ -126,14 +126,14 @@ class AdaptiveOptions:
             scaling Γ_F and the friction box (not the true values, which the controller does
             not know).
         adaptation_time: τ_a [s]: no weight may adapt faster than this (Γ capped per parameter
-            by the inertia it acts on, :func:`control.gains.adaptation_gains`).
+            by the inertia it acts on, :func:`control.core.gains.adaptation_gains`).
         shaping: ``"inertia"``: K_v = k M̂(q) (the default); ``"diagonal"``: K_v = k diag(M̂(q)),
             joint by joint — the usual tuning, for comparison (it loses stability at several
-            times lower bandwidths on the youBot's coupled wrist, :mod:`control.gains`);
+            times lower bandwidths on the youBot's coupled wrist, :mod:`control.core.gains`);
             ``"constant"``: K_v = k diag(M̂(q₀)) fixed, tuned once at the first measured
             configuration q₀ (independent-joint PD with constant gains).  The two joint-by-joint
             shapings run on the Python code.
-        fast: run the step in the compiled kernel (:mod:`control.fastpath`) when it is
+        fast: run the step in the compiled kernel (:mod:`control.core.fastpath`) when it is
             available and implements the model's joints (the same arithmetic; False: the
             Python code, for comparison and debugging).
         nn_hidden: hidden units L of the learned residual subnet (0: off; see the module
@@ -438,7 +438,7 @@ class AdaptiveController(TorqueController):
 
     @property
     def compiled(self) -> bool:
-        """Whether :meth:`torque` runs in the compiled kernel (:mod:`control.fastpath`)."""
+        """Whether :meth:`torque` runs in the compiled kernel (:mod:`control.core.fastpath`)."""
         return self._kernel is not None
 
     def reset(self) -> None:
@@ -576,7 +576,7 @@ class AdaptiveController(TorqueController):
 
     @property
     def info(self) -> StepInfo | None:
-        """What the last :meth:`torque` call computed (:class:`~control.controller.StepInfo`)."""
+        """What the last :meth:`torque` call computed (:class:`~control.core.controller.StepInfo`)."""
         out = self._rows
         if out is not None:
             e, de, r, tau, demand, sat, *parts = out

@@ -1,7 +1,7 @@
 """Jacobian guidance: joint targets from Cartesian goals (thesis eqs. (11)–(13), (19)–(22), (72)).
 
 :class:`JacobianGuidance` turns a desired effector state (a
-:class:`~control.trajectories.CartesianSample`: pose, twist and twist rate, world frame) and the
+:class:`~control.core.trajectories.CartesianSample`: pose, twist and twist rate, world frame) and the
 measured joint state into the joint-space quantities of thesis eqs. (21)–(22)::
 
     e_θ  = J⁺ W (x_d − x)           joint error estimate          (eqs. 13, 21, 72)
@@ -74,7 +74,7 @@ can reach (the sum of the link offsets from there to the tool: a true upper boun
 applied when a solved joint is prismatic, e.g. ``base="freedoms"``), or when the task error
 the step cannot remove (``|W(x_d − x) − WJ e_θ|``) exceeds ``reach_tolerance`` for
 ``reach_persist`` consecutive :meth:`~JacobianGuidance.update` calls (an RK4 step of
-:mod:`control.kinematic` makes four; :meth:`~JacobianGuidance.reset` clears the count).  The
+:mod:`control.experiments.kinematic` makes four; :meth:`~JacobianGuidance.reset` clears the count).  The
 outputs stay finite; ``on_unreachable="warn"`` also issues an :class:`UnreachableWarning`,
 ``"raise"`` raises :class:`UnreachableError`.
 
@@ -92,7 +92,7 @@ Mobile base (``base=``, planar models):
   is the desired motion relative to the world expressed in B (see :func:`express_in_base`): the
   arm's task velocity is ``ẋ_d − J_b q̇_b`` and its acceleration ``ẍ_d − J_b q̈_b − J̇q̇`` with
   the base velocity in ``J̇q̇``.  With ``sample_rates="relative"`` the sample holds instead the
-  time derivatives of the B coordinates (as :meth:`control.trajectories.ObjectCapture.sample_in_base`
+  time derivatives of the B coordinates (as :meth:`control.core.trajectories.ObjectCapture.sample_in_base`
   returns them), which already contain the base motion; then ``base_velocity`` is not used.
 * ``"freedoms"``: the base joints are ordinary columns of the Jacobian (8 for the planar model),
   commanded like the arm's; the task is then full rank 6 wherever the tool axis is not
@@ -117,8 +117,8 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import lapack
 
-from control import fastpath
-from control.trajectories import CartesianSample
+from control.core import fastpath
+from control.core.trajectories import CartesianSample
 from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError, UnknownNameError, YoubotError
 from youbot_model.screws import exp_coords_eq9
 from youbot_model.validation import as_matrix, as_positive, as_vector
@@ -561,7 +561,7 @@ class JacobianGuidance:
         reach_persist: consecutive updates above it that declare UNREACHABLE (default 20).
         sample_rates: ``"world"`` or ``"relative"``: what the rates of a ``base="moving"``
             sample are (module docstring).
-        fast: run :meth:`update` in the compiled kernel (:mod:`control.fastpath`) where it
+        fast: run :meth:`update` in the compiled kernel (:mod:`control.core.fastpath`) where it
             implements the configuration (``"log"`` orientation, every model joint solved:
             ``base="arm"`` or ``"freedoms"``); False: always the Python code.
 
@@ -718,7 +718,7 @@ class JacobianGuidance:
 
     @property
     def compiled(self) -> bool:
-        """Whether :meth:`update` runs in the compiled kernel (:mod:`control.fastpath`)."""
+        """Whether :meth:`update` runs in the compiled kernel (:mod:`control.core.fastpath`)."""
         return self._kernel is not None
 
     def last_tool_pose(self) -> pin.SE3:
@@ -777,7 +777,7 @@ class JacobianGuidance:
         Args:
             q: solved joint positions (n,) [rad, m] (the arm joints for ``base="moving"``).
             dq: their velocities (n,) [rad/s, m/s].
-            sample: desired effector state (:class:`~control.trajectories.CartesianSample`),
+            sample: desired effector state (:class:`~control.core.trajectories.CartesianSample`),
                 world frame (B for ``base="moving"``, see the module docstring).
             base_velocity: ``base="moving"`` only: ``(vx, vy, wz)`` [m/s, m/s, rad/s], the
                 base's velocity in B (required with ``sample_rates="world"``).

@@ -6,7 +6,7 @@
     result.metrics["final_joint_error_rad"], result.log["q"]
 
 The reference is either a joint-space trajectory (``.sample(t) -> JointSample``) or a Cartesian
-one (``.sample(t) -> CartesianSample``) steered through a :class:`control.guidance.JacobianGuidance`
+one (``.sample(t) -> CartesianSample``) steered through a :class:`control.core.guidance.JacobianGuidance`
 (thesis eqs. 13, 21, 22: the joint error e_θ ≈ J⁺(x_d − x) from the *measured* state, so
 ``q_d = q + e_θ``).  Each period: measure (noise, quantisation), sample the reference, call
 ``controller.torque``, apply disturbances and payload events, let the plant integrate over the
@@ -14,11 +14,11 @@ period with the torque held, log.  Jitter draws each period uniformly from ``per
 (seeded); the controller is told the true elapsed time.
 
 Speed (the loop runs tens of times faster than real time; ``python tools/bench.py``): a joint
-reference with ``sample_many`` (:class:`~control.trajectories.Excitation`) is sampled in blocks
+reference with ``sample_many`` (:class:`~control.core.trajectories.Excitation`) is sampled in blocks
 of periods at once when the period has no jitter (the times are then known in advance; the
 vectorised and the scalar sampling agree to rounding, ~1e-16); the tool poses of the log
 (desired ones by forward kinematics of ``q_d``, and the plant's where it offers
-``tool_poses``, as :class:`~control.plants.PinocchioPlant` does) are computed after the run from
+``tool_poses``, as :class:`~control.sim.plants.PinocchioPlant` does) are computed after the run from
 the logged configurations, not in the loop; ``wall_time_s`` includes that pass.
 """
 
@@ -35,8 +35,8 @@ from typing import Any, NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from control.adaptive import SUBNET_TORQUES
-from control.controller import check_period
+from control.core.adaptive import SUBNET_TORQUES
+from control.core.controller import check_period
 from youbot_model.exceptions import OptionError
 from youbot_model.validation import as_seed, as_vector
 
@@ -176,7 +176,7 @@ class SimResult(NamedTuple):
 def _desired(reference, guidance, t, q, dq, screen=None) -> tuple[np.ndarray, np.ndarray, np.ndarray, int,
                                                                  Any]:
     """(q_d, q̇_d, q̈_d, status, Cartesian sample or None) at time t; ``screen``: a
-    :meth:`control.safety.SafeController.guided_targets`, which screens the sample first."""
+    :meth:`control.core.safety.SafeController.guided_targets`, which screens the sample first."""
     s = reference.sample(t)
     if guidance is None:
         return s.q, s.dq, s.ddq, 0, None
@@ -238,18 +238,18 @@ def simulate(
     """Run the closed loop.
 
     Args:
-        plant: a :class:`control.plants.Plant`.
+        plant: a :class:`control.sim.plants.Plant`.
         controller: anything with ``torque(q, dq, q_d, dq_d, ddq_d, dt)``.
         reference: joint trajectory, or Cartesian trajectory with ``guidance``.
         config: :class:`SimConfig`.
         guidance: a ``JacobianGuidance`` for Cartesian references (with a
-            :class:`~control.safety.SafeController`, the sample goes through its
+            :class:`~control.core.safety.SafeController`, the sample goes through its
             ``guided_targets``: a bad sample is screened before the guidance sees it).
         q0, dq0: initial plant state [rad, rad/s]; default: on the reference at t = 0
             (joint references only; Cartesian ones need q0).
         on_step: called as ``on_step(t, q, dq, tau)`` after every period with the *measured*
             state the controller saw at ``t`` and the torque it commanded (e.g. an observer).
-        sensor: fault injection on the measurement (:mod:`control.faults`): called every period
+        sensor: fault injection on the measurement (:mod:`control.experiments.faults`): called every period
             as ``sensor(k, t, q_m, dq_m)`` with the period index, its time [s] and the measured
             state [rad, rad/s] (after noise and quantisation); returns the sample the guidance and
             the controller get, ``(q_m, dq_m)`` (possibly corrupted: NaN, out of range), or None:

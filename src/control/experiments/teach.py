@@ -5,10 +5,10 @@ The thesis (ch. 5, "Physical Experimentation" and "Discussion") ran its youBot i
 program a device by physically guiding a manipulator through a series of motions which it would
 record and repeat".  This module does that in simulation, in four steps:
 
-1. **Guide** (:func:`record_hand_guided`): the arm under :class:`~control.baselines.GravityCompensation`
+1. **Guide** (:func:`record_hand_guided`): the arm under :class:`~control.core.baselines.GravityCompensation`
    (the thesis' gravity-only mode, with the nominal model's gravity: the hardware compensated
    with its three trigonometric terms) is moved by a person's hand, a
-   :class:`~control.hand.VirtualHand` (spring-damper grip, ``TEACH_HAND_STIFFNESS`` [N/m] and
+   :class:`~control.sim.hand.VirtualHand` (spring-damper grip, ``TEACH_HAND_STIFFNESS`` [N/m] and
    ``TEACH_HAND_DAMPING`` [N·s/m], at the tool) whose point visits the waypoints
    ``TEACH_WAYPOINTS`` [m, world, relative to the start tool position].  The hand overcomes the
    joints' friction (the plant's 0.5 N·m Coulomb and 1 N·m·s/rad viscous terms), so the arm lags
@@ -55,7 +55,7 @@ one.  :data:`ACCELERATION_LIMIT` = 3 rad/s² is the bound the toolkit's ``franti
 effort, which leaves the rest for gravity and friction.
 
 ``python tools/teach.py record --out DIR`` / ``replay LOG --out DIR`` (:func:`main`); the
-``teach`` scenario (:mod:`control.scenarios`) runs both.  Units: SI (rad, rad/s, rad/s², m, N, s);
+``teach`` scenario (:mod:`control.experiments.scenarios`) runs both.  Units: SI (rad, rad/s, rad/s², m, N, s);
 positions world frame.
 """
 
@@ -72,12 +72,12 @@ import pinocchio as pin
 from scipy.interpolate import BSpline, PPoly, make_interp_spline, make_smoothing_spline
 
 import youbot_model as ym
-from control.baselines import GravityCompensation
-from control.hand import HandOnPlant, HandPath, VirtualHand
-from control.simulation import SimConfig, SimResult, simulate
-from control.trajectories import JointSample
+from control.core.baselines import GravityCompensation
+from control.sim.hand import HandOnPlant, HandPath, VirtualHand
+from control.sim.simulation import SimConfig, SimResult, simulate
+from control.core.trajectories import JointSample
 from youbot_model.exceptions import LogError, NonFiniteError, OptionError, ShapeError
-from youbot_model.tool_parser import USER_ERRORS, report_user_error
+from control.apps.parser import USER_ERRORS, report_user_error
 from youbot_model.validation import as_positive
 
 __all__ = [
@@ -101,7 +101,7 @@ ACCELERATION_LIMIT = 3.0
 #: Distance [rad] kept from each joint's position limits.
 POSITION_MARGIN = 0.02
 #: How far [rad] a recorded sample may lie outside a joint's limits and still be clipped into
-#: them (step a): the :class:`~control.safety.SafeController`'s default ``position_margin``, the
+#: them (step a): the :class:`~control.core.safety.SafeController`'s default ``position_margin``, the
 #: distance beyond which it rejects a measured q as no real pose (encoder noise and an arm resting
 #: against its end stop stay well inside it).  A sample further out raises :class:`LogError`.
 RECORD_TOLERANCE = 0.1
@@ -422,8 +422,8 @@ def record_hand_guided(robot: pin.RobotWrapper, plant: str = "pinocchio", q0: ob
         the run (:class:`SimResult`); its log also holds ``hand_t``, ``hand_force`` [N],
         ``hand_point`` [m] (world).
     """
-    from control.plants import make_plant
-    from control.scenarios import _arm_pose
+    from control.sim.plants import make_plant
+    from control.experiments.scenarios import _arm_pose
 
     model = robot.model
     q0 = _arm_pose(model, list(TEACH_START_DEG)) if q0 is None else np.asarray(q0, dtype=np.float64)
@@ -466,12 +466,12 @@ def replay(traj: TaughtTrajectory, robot: pin.RobotWrapper, plant: str = "pinocc
         plant: ``"pinocchio"`` or ``"mujoco"``; period: control period [s]; seed: of the
             perturbation and the simulation.
         perturb: the controller's parameter error p (each parameter × a factor in [1 − p, 1 + p]).
-        controller: a name of :data:`control.scenarios.CONTROLLERS` (default the adaptive one).
+        controller: a name of :data:`control.experiments.scenarios.CONTROLLERS` (default the adaptive one).
         bandwidth: ω [rad/s] of the gain design.
         **sim_options: more :class:`SimConfig` fields (jitter, noise_q, ...).
     """
-    from control.plants import make_plant
-    from control.scenarios import make_controller
+    from control.sim.plants import make_plant
+    from control.experiments.scenarios import make_controller
     from youbot_model.perturb import perturbed_model
 
     model = robot.model
@@ -575,10 +575,10 @@ def run_teach(plant: str = "pinocchio", controller: str = "adaptive", period: fl
 
 
 def _parser() -> argparse.ArgumentParser:
-    from control.cli import _arg_type
-    from control.controller import PERIOD_RANGE
-    from control.scenarios import PLANTS
-    from youbot_model.tool_parser import ToolParser, non_negative_int
+    from control.apps.cli import _arg_type
+    from control.core.controller import PERIOD_RANGE
+    from control.experiments.scenarios import PLANTS
+    from control.apps.parser import ToolParser, non_negative_int
 
     lo, hi = PERIOD_RANGE
     period = _arg_type(float, lambda v: math.isfinite(v) and lo <= v <= hi,
@@ -611,7 +611,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _write(result: SimResult, out: Path, robot: pin.RobotWrapper, extra: dict[str, Any]) -> None:
-    from control.scenarios import save
+    from control.experiments.scenarios import save
 
     save(SimResult(result.log, {**extra, **result.metrics}), out, robot)
 
@@ -633,7 +633,7 @@ def _cmd(args: argparse.Namespace) -> int:
         print(f"recorded {res.log['t'].size} samples of hand guiding ({args.plant} plant) into {out}/log.npz")
         _summary(res.metrics, ("stable", "hand_peak_force_N", "duration_s"))
         return 0 if res.metrics["stable"] else 1
-    from control.logs import load_log
+    from control.sim.logs import load_log
 
     log = load_log(args.log)
     n = log.finite_samples("q")

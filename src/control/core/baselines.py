@@ -1,4 +1,4 @@
-"""Baseline controllers with the same call as the adaptive one (see :mod:`control.controller`).
+"""Baseline controllers with the same call as the adaptive one (see :mod:`control.core.controller`).
 
 * :class:`GravityCompensation` — τ = ĝ(q) (+ optional friction feed-forward): the thesis'
   hardware "hold" mode (ch. 4), with which a person can guide the arm by hand.
@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from control.controller import StepInfo, TorqueController
+from control.core.controller import StepInfo, TorqueController
 from youbot_model.validation import as_positive
 
 

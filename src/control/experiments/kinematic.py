@@ -4,7 +4,7 @@ The joints are ideal double integrators driven by the thesis' eq. (23),
 
     q̈ = q̈_d + D (q̇_d − q̇) + P e_θ,     P = ω², D = 2ζω (per joint),
 
-with ``e_θ``, ``q̇_d``, ``q̈_d`` from :class:`control.guidance.JacobianGuidance` (eqs. (13),
+with ``e_θ``, ``q̇_d``, ``q̈_d`` from :class:`control.core.guidance.JacobianGuidance` (eqs. (13),
 (21), (22)).  Near the trajectory ``e_θ ≈ q_d − q``, so every joint error obeys
 ``ë + 2ζω ė + ω² e = 0``.  Defaults ω = 100 rad/s, ζ = 1: critically damped (no overshoot,
 which matters at a joint limit), a settling time of a few 1/ω = 10 ms, and ω dt = 0.1 at the
@@ -35,15 +35,15 @@ import numpy as np
 import pinocchio as pin
 
 import youbot_model as ym
-from control.guidance import (
+from control.core.guidance import (
     GuidanceStatus,
     JacobianGuidance,
     UnreachableError,
     express_in_base,
     unrealisable_rotation_axis,
 )
-from control.ik import solve_pose
-from control.trajectories import CartesianSample, Circle, ObjectCapture
+from control.core.ik import solve_pose
+from control.core.trajectories import CartesianSample, Circle, ObjectCapture
 from youbot_model.exceptions import OptionError
 from youbot_model.validation import as_positive, as_vector
 
@@ -70,7 +70,7 @@ class KinematicResult(NamedTuple):
     ``R_d`` desired pose; ``position_error`` (N, 3) [m] ``p_d − p``; ``orientation_error``
     (N, 3) [rad] ``log(R_d Rᵀ)``; ``realisable_orientation_error`` (N, 3) [rad] (the latter
     without its component along the rotation axis the joints cannot produce, see
-    :func:`control.guidance.unrealisable_rotation_axis`); ``task_error`` (N, 6) the guidance's
+    :func:`control.core.guidance.unrealisable_rotation_axis`); ``task_error`` (N, 6) the guidance's
     (base frame for ``base="moving"``); ``status`` (N,) int flags; ``sigma_min`` (N,);
     ``base_pose`` (N, 3) for ``base="moving"``; ``joint_names``.
 
@@ -192,7 +192,7 @@ def simulate_kinematic(
         q0: start configuration of the solved joints (n,) [rad]; default: solved on the
             trajectory at t = 0 from ``q_guess`` (:func:`solve_pose`).
         base_trajectory: for ``base="moving"``: ``base_pose(t)`` and ``base_velocity(t)``
-            (world frame, e.g. :class:`~control.trajectories.ObjectCapture`).
+            (world frame, e.g. :class:`~control.core.trajectories.ObjectCapture`).
         log_every: log every k-th step (1: all).
         dq0: start velocity (n,) [rad/s]; default ``J⁺ ẋ_d(0)``.
         omega, zeta: ω [rad/s] and ζ [1] of eq. (23), scalars or per joint.

@@ -6,7 +6,7 @@ The thesis found its stable band of control gains by trial and error.  A sweep r
 =================  ======================================================================
 axis               meaning
 =================  ======================================================================
-bandwidth_rad_s    ω [rad/s] of the joint error dynamics (:func:`control.gains.design_gains`)
+bandwidth_rad_s    ω [rad/s] of the joint error dynamics (:func:`control.core.gains.design_gains`)
 zeta               damping ratio ζ ≥ 1; it sets Λ = λI: λ = ω(ζ − √(ζ²−1)), k = ω(ζ + √(ζ²−1))
 gamma              adaptation gain γ (Γ = γ diag(s²); the friction weights' γ_F too)
 kappa              e-modification κ (thesis App. B)
@@ -16,7 +16,7 @@ perturb            parameter error p: every inertial parameter of the controller
 gains              ``"inertia"`` (K_v = k M̂(q), the toolkit's design), ``"diagonal"``
                    (K_v = k diag M̂(q), joint by joint) or ``"constant"`` (K_v = k diag M̂(q₀),
                    joint by joint with constant gains tuned at the start pose q₀)
-scenario, plant    a scenario of :mod:`control.scenarios` (run short, ``duration_s``) and
+scenario, plant    a scenario of :mod:`control.experiments.scenarios` (run short, ``duration_s``) and
                    the plant (``pinocchio`` or ``mujoco``)
 seed               seed of the perturbation (and of the simulation)
 =================  ======================================================================
@@ -39,7 +39,7 @@ limit``; smooth motion gives ~1e-3 or less.
 
 ::
 
-    from control import sweep
+    from control.experiments import sweep
     specs = sweep.grid({"bandwidth_rad_s": sweep.Span(5, 2000, 25), "perturb": (0.0, 0.5)})
     result = sweep.run_sweep(specs, "out/sweep/runs.csv", workers=2)
     sweep.plot_maps(result.rows, "out/sweep")
@@ -66,9 +66,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from control.cli import _arg_type
+from control.apps.cli import _arg_type
 from youbot_model.exceptions import OptionError, UnknownNameError
-from youbot_model.tool_parser import USER_ERRORS, ToolParser, report_user_error
+from control.apps.parser import USER_ERRORS, ToolParser, report_user_error
 
 __all__ = [
     "AXES",
@@ -203,7 +203,7 @@ class RunSpec:
 
 
 def _choices(axis: str) -> tuple[str, ...]:
-    from control.scenarios import PLANTS, SCENARIOS
+    from control.experiments.scenarios import PLANTS, SCENARIOS
 
     return {"scenario": tuple(SCENARIOS), "plant": PLANTS, "gains": GAINS}[axis]
 
@@ -370,9 +370,9 @@ def parse_values(text: str, axis: str) -> tuple[Any, ...] | Span:
 
 def make_sweep_controller(spec: RunSpec, model, believed):
     """The adaptive controller of a run: the scenario's controller options
-    (:func:`control.scenarios.make_controller`) with the run's gains; joint-by-joint feedback
+    (:func:`control.experiments.scenarios.make_controller`) with the run's gains; joint-by-joint feedback
     through the controller's ``shaping`` option (``"diagonal"`` or ``"constant"``)."""
-    from control.scenarios import make_controller
+    from control.experiments.scenarios import make_controller
 
     opts = {"zeta": spec.zeta, "gamma": spec.gamma, "gamma_friction": spec.gamma, "kappa": spec.kappa,
             "record_subnets": False, "shaping": spec.gains}  # fmt: skip
@@ -396,7 +396,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
 
     Never raises for the run itself: an exception is recorded as an unstable run with the
     message in ``error`` (its results NaN)."""
-    from control.gains import split_bandwidth
+    from control.core.gains import split_bandwidth
 
     t0 = time.perf_counter()
     row: dict[str, Any] = spec.params()
@@ -415,9 +415,9 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
 
 def _simulate(spec: RunSpec) -> dict[str, Any]:
     import youbot_model as ym
-    from control import scenarios
-    from control.plants import make_plant
-    from control.simulation import SimConfig, simulate
+    from control.experiments import scenarios
+    from control.sim.plants import make_plant
+    from control.sim.simulation import SimConfig, simulate
     from youbot_model.perturb import perturbed_model
 
     sc = scenarios.get(spec.scenario)
@@ -427,7 +427,7 @@ def _simulate(spec: RunSpec) -> dict[str, Any]:
     ctrl = make_sweep_controller(spec, robot.model, believed)
     guidance = None
     if setup.cartesian:
-        from control.guidance import JacobianGuidance
+        from control.core.guidance import JacobianGuidance
 
         guidance = JacobianGuidance(robot.model, scenarios.TOOL)
     config = SimConfig(duration=spec.duration_s, period=spec.period_s, seed=spec.seed,
@@ -866,7 +866,7 @@ GAIN_COLORS = {"inertia": "#1f77b4", "diagonal": "#d62728", "constant": "#ff7f0e
 
 def _figure(w: float, h: float, left: float = 0.85, right: float = 0.25, top: float = 0.55,
             bottom: float = 0.55):  # fmt: skip
-    """A figure of w × h inches with fixed margins [inch] (as :mod:`control.plots`)."""
+    """A figure of w × h inches with fixed margins [inch] (as :mod:`control.viz.plots`)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

@@ -1,11 +1,11 @@
-"""A meshcat server listening on one address only (``python -m control.meshcat_server``).
+"""A meshcat server listening on one address only (``python -m control.viz.server HOST PORT``).
 
 meshcat 0.3.2's own server (``python -m meshcat.servers.zmqserver``) has no ``--port`` and its
 web server listens on every interface.  This wrapper serves the same viewer files and the same
-ZeroMQ protocol, but on ``--host`` (default 127.0.0.1) and on ``--port`` exactly (0: the first
-free port from 7000 up, meshcat's default behaviour).  It prints ``zmq_url=...`` and
+ZeroMQ protocol, but on ``HOST`` only and on ``PORT`` exactly (0: the first free port from 7000
+up, meshcat's default behaviour).  It prints ``zmq_url=...`` and
 ``web_url=...`` on two lines of stdout (meshcat's convention), or ``error=port-in-use`` and
-exits with status 3 when the port is taken.  Used by :func:`control.viz.serve`.
+exits with status 3 when the port is taken.  Used by :func:`control.viz.playback.serve`.
 """
 
 from __future__ import annotations
@@ -16,11 +16,12 @@ import warnings
 
 import tornado.web
 
-from youbot_model.tool_parser import ToolParser
 
 with warnings.catch_warnings():  # meshcat 0.3.2 imports pyzmq's deprecated zmq.eventloop.ioloop
     warnings.simplefilter("ignore", DeprecationWarning)
     from meshcat.servers import zmqserver
+
+__all__ = ["BoundBridge", "main"]
 
 
 class _BoundApplication(tornado.web.Application):
@@ -46,12 +47,18 @@ class BoundBridge(zmqserver.ZMQWebSocketBridge):
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = ToolParser(prog="python -m control.meshcat_server", description=__doc__)
-    ap.add_argument("--host", default="127.0.0.1")
-    ap.add_argument("--port", type=int, default=0, help="web port (0: first free from 7000)")
-    args = ap.parse_args(argv)
+    """Serve until interrupted; ``argv`` is ``[HOST, PORT]`` (the protocol of
+    :class:`control.viz.playback.MeshcatServer`, which starts this module as its child).
+
+    Returns the exit status: 0 after an interrupt, 3 when the port is taken, 1 for another
+    socket error, 2 when ``argv`` is not ``HOST PORT``."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if len(argv) != 2 or not argv[1].isdigit() or int(argv[1]) > 65535:
+        print(f"error=usage: HOST PORT (PORT 0..65535), got {argv!r}", flush=True)
+        return 2
+    host, port = argv[0], int(argv[1])
     try:
-        bridge = BoundBridge(host=args.host, port=args.port or None)
+        bridge = BoundBridge(host=host, port=port or None)
     except OSError as exc:
         if exc.errno == errno.EADDRINUSE:
             print("error=port-in-use", flush=True)

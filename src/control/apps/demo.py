@@ -5,9 +5,9 @@ the orientation held; every inertial parameter of the controller off by up to ±
 unknown; thesis Figs. 4-5, 4-6) with the adaptive controller on the Pinocchio plant, then writes
 into ``out`` (default ``out/demo``):
 
-* ``result.json`` and ``log.npz`` (:func:`control.scenarios.save`),
-* ``plots/*.png`` (:func:`control.plots.plot_log`, ``plots/summary.png`` the one-page sheet),
-* ``playback.html`` (:func:`control.viz.write_html`: open it from disk in any browser),
+* ``result.json`` and ``log.npz`` (:func:`control.experiments.scenarios.save`),
+* ``plots/*.png`` (:func:`control.viz.plots.plot_log`, ``plots/summary.png`` the one-page sheet),
+* ``playback.html`` (:func:`control.viz.playback.write_html`: open it from disk in any browser),
 
 and prints a summary table.  About 8 s of simulation wall time for the 15 s on one core.
 """
@@ -57,8 +57,10 @@ def run_demo(out: str | Path = "out/demo", plant: str = "pinocchio", duration: f
         stream: where to print (default stdout).
         progress: show the simulation's progress bar (None: on a terminal).
     """
-    from control import plots, scenarios, viz
-    from control.logs import load_log
+    from control.viz import plots
+    from control.experiments import scenarios
+    from control.viz import playback as viz
+    from control.sim.logs import load_log
 
     stream = stream or sys.stdout
     out = Path(out)

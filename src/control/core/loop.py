@@ -2,15 +2,15 @@
 
 The loop of the thesis (Fig. 3-1) per period: the desired effector state ``sample`` and the
 measured ``(q, q̇)`` give the joint targets of thesis eqs. (21)–(22) through
-:class:`~control.guidance.JacobianGuidance`; the targets ``q_d = q + e_θ``, ``q̇_d``, ``q̈_d``
-give the torque of :class:`~control.adaptive.AdaptiveController` (thesis eqs. 43–64)::
+:class:`~control.core.guidance.JacobianGuidance`; the targets ``q_d = q + e_θ``, ``q̇_d``, ``q̈_d``
+give the torque of :class:`~control.core.adaptive.AdaptiveController` (thesis eqs. 43–64)::
 
     loop = CartesianLoop(JacobianGuidance(robot), AdaptiveController(robot.model))
     tau = loop.step(q, dq, sample, 1e-3)          # every period [N·m]
     loop.guidance_result, loop.controller.info    # what the step computed
 
 ``step`` is exactly ``guidance.update`` followed by ``controller.torque`` (same checks, errors
-and results); when both run compiled (:mod:`control.fastpath`) the two kernels are called back
+and results); when both run compiled (:mod:`control.core.fastpath`) the two kernels are called back
 to back from one Python call, which is what makes the period short (``tools/bench.py``).
 """
 
@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from control import fastpath
-from control.adaptive import AdaptiveController
-from control.guidance import _K_NONFINITE, _K_REDIRECT, GuidanceResult, JacobianGuidance, _sample_fields
+from control.core import fastpath
+from control.core.adaptive import AdaptiveController
+from control.core.guidance import _K_NONFINITE, _K_REDIRECT, GuidanceResult, JacobianGuidance, _sample_fields
 from youbot_model.exceptions import OptionError
 
 __all__ = ["CartesianLoop"]
@@ -64,7 +64,7 @@ class CartesianLoop:
 
         Args:
             q, dq: measured joint positions [rad] and velocities [rad/s] (the guidance's joints).
-            sample: :class:`~control.trajectories.CartesianSample` (world frame).
+            sample: :class:`~control.core.trajectories.CartesianSample` (world frame).
             dt: the control period [s].
 
         Returns:
@@ -92,7 +92,7 @@ class CartesianLoop:
 
     @property
     def guidance_result(self) -> GuidanceResult | None:
-        """The :class:`~control.guidance.GuidanceResult` of the last :meth:`step`."""
+        """The :class:`~control.core.guidance.GuidanceResult` of the last :meth:`step`."""
         if self._raw is not None:
             fl, X, e_x, info, unreachable = self._raw
             self._result = self.guidance._result_from_kernel(fl, X, e_x, info, unreachable)

@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from control import fastpath
+from control.core import fastpath
 from youbot_model import dynamics
 from youbot_model.conventions import ARM_JOINTS, FINGER_JOINTS, TOOL_FRAME, pose
 from youbot_model.description import load_urdf
@@ -467,7 +467,7 @@ class PinocchioPlant(Plant):
             friction_scale: factor on ``d`` and ``f`` (0: friction-free).
             tool_frame: frame of :meth:`tool_pose` and :meth:`tool_velocity`.
             max_newton: cap on the Newton iterations of a substep at the kink of ``tanh``.
-            fast: integrate in the compiled kernel (:mod:`control.fastpath`) when it is
+            fast: integrate in the compiled kernel (:mod:`control.core.fastpath`) when it is
                 available, ``q ∈ ℝⁿ`` and no external wrench is applied (the same arithmetic);
                 False: always the Python code.
             friction: ``"coulomb"`` (viscous + smoothed Coulomb, thesis eq. 41) or

@@ -2,7 +2,7 @@
 
 ::
 
-    from control import viz
+    from control.viz import playback as viz
     viz.write_html("out/demo/log.npz", "out/demo/playback.html")   # one file, no server
     viz.serve("out/demo/log.npz", port=7000)                        # live, until Ctrl-C
 
@@ -57,7 +57,7 @@ with warnings.catch_warnings():  # meshcat 0.3.2 imports pyzmq's deprecated zmq.
     from meshcat.animation import Animation, AnimationClip, AnimationTrack
     from meshcat.servers.zmqserver import VIEWER_ROOT, create_command
 
-from control.logs import Log, load_log
+from control.sim.logs import Log, load_log
 from youbot_model.exceptions import OptionError, PortInUseError, YoubotError
 
 __all__ = [
@@ -195,7 +195,7 @@ def draw(vis: meshcat.Visualizer, log: object, speed: float = 1.0, start: float 
 
     Args:
         vis: a meshcat visualizer (connected to a server, or recording for :func:`static_html`).
-        log: anything :func:`control.logs.load_log` reads.
+        log: anything :func:`control.sim.logs.load_log` reads.
         speed: playback speed (1 = real time, 2 = twice as fast).
         start, stop: simulated time window [s] (default: the whole log, up to its last finite
             sample).
@@ -352,7 +352,7 @@ def write_html(log: object, path: str | Path, **options: Any) -> PlaybackInfo:
     """Write the playback as one HTML file that opens from disk (no server, no network).
 
     Args:
-        log: anything :func:`control.logs.load_log` reads.
+        log: anything :func:`control.sim.logs.load_log` reads.
         path: the HTML file to write (its folder is created).
         **options: of :func:`draw` (speed, start, stop, fps, repetitions).
     """
@@ -367,7 +367,7 @@ def write_html(log: object, path: str | Path, **options: Any) -> PlaybackInfo:
 
 
 class MeshcatServer:
-    """A meshcat server in a child process (:mod:`control.meshcat_server`), bound to ``host``.
+    """A meshcat server in a child process (:mod:`control.viz.server`), bound to ``host``.
 
     Args:
         host: address to listen on (default loopback only).
@@ -390,11 +390,10 @@ class MeshcatServer:
             YoubotError: the server did not start within ``timeout`` [s].
         """
         env = dict(os.environ)
-        src = str(Path(__file__).resolve().parents[1])
+        src = str(Path(__file__).resolve().parents[2])
         env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         self._stderr = tempfile.TemporaryFile()
-        cmd = [sys.executable, "-u", "-m", "control.meshcat_server", "--host", self.host,
-               "--port", str(self.port or 0)]  # fmt: skip
+        cmd = [sys.executable, "-u", "-m", "control.viz.server", self.host, str(self.port or 0)]
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=self._stderr,
                                      stdin=subprocess.DEVNULL, env=env, start_new_session=True)  # fmt: skip
         lines = self._read_lines(2, timeout)
@@ -505,7 +504,7 @@ def serve(log: object, port: int | None = None, zmq_url: str | None = None, host
     (its scene is replaced), print its URL and return — the server keeps serving.
 
     Args:
-        log: anything :func:`control.logs.load_log` reads.
+        log: anything :func:`control.sim.logs.load_log` reads.
         port: web port of a new server.
         zmq_url: ZeroMQ URL of a running meshcat server, e.g. ``tcp://127.0.0.1:6000``.
         host: address of a new server.

@@ -5,7 +5,7 @@ every such event is counted and logged with its time.
 ::
 
     safe = SafeController(AdaptiveController(model, init=believed), believed, policy="hold")
-    tau = safe.torque(q, dq, q_d, dq_d, ddq_d, dt)     # the call of control.controller, same units
+    tau = safe.torque(q, dq, q_d, dq_d, ddq_d, dt)     # the call of control.core.controller, same units
     safe.events[-1], safe.counts["missed_cycle"], safe.metrics()
 
 Each call, in this order:
@@ -30,7 +30,7 @@ Each call, in this order:
    when the given reference is back inside, at or behind the governed position (its velocity is
    then taken over as given).  A bare clamp would step q̇_d to zero at the bound, a deceleration
    the torque limits cannot produce: the arm would overshoot into its end stop (measured on the
-   ``limit`` fault of :mod:`control.faults`).  ``reference_clamp``: one event per call in which a
+   ``limit`` fault of :mod:`control.experiments.faults`).  ``reference_clamp``: one event per call in which a
    joint is governed, the first joint named.
 4. **The inner controller.** A non-finite torque from it (``non_finite_torque``), or an
    exception it raises (``controller_error``: a :class:`~youbot_model.exceptions.YoubotError`, a
@@ -57,7 +57,7 @@ Events are :class:`SafetyEvent` tuples (time [s], kind, joint index or None, val
 are always complete), and records of the logger ``"youbot.safety"`` (WARNING for faults, INFO for
 clamps, rate limits and resumption; a ``NullHandler`` is attached: configure logging to see them).
 The time is the ``t=`` argument, or the controller's own clock: 0 at the first call, then the sum
-of the ``dt`` passed (what :func:`control.simulation.simulate` uses as its time).
+of the ``dt`` passed (what :func:`control.sim.simulation.simulate` uses as its time).
 """
 
 from __future__ import annotations
@@ -69,8 +69,8 @@ from typing import Any, NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from control.adaptive import SUBNET_TORQUES
-from control.controller import PERIOD_RANGE, StepInfo, check_period
+from control.core.adaptive import SUBNET_TORQUES
+from control.core.controller import PERIOD_RANGE, StepInfo, check_period
 from youbot_model.description import check_model_inertias
 from youbot_model.exceptions import OptionError, SafetyError, ShapeError, UnknownNameError, YoubotError
 from youbot_model.validation import as_float_vector, is_integer, is_real
@@ -134,7 +134,7 @@ class SafeController:
 
     Args:
         controller: the inner controller (``torque(q, dq, q_d, dq_d, ddq_d, dt)``, e.g.
-            :class:`~control.adaptive.AdaptiveController`).
+            :class:`~control.core.adaptive.AdaptiveController`).
         model: the believed Pinocchio model (``nq == nv`` = the controller's joints): its
             gravity is the hold torque, its limits the checks' defaults.
         policy: ``"hold"`` or ``"raise"`` on a bad sample, reference or demand.
@@ -515,9 +515,9 @@ class SafeController:
         raises :class:`~youbot_model.exceptions.SafetyError`).
 
         Args:
-            guidance: a :class:`~control.guidance.JacobianGuidance` of the controller's joints.
+            guidance: a :class:`~control.core.guidance.JacobianGuidance` of the controller's joints.
             q, dq: measured joint positions [rad] and velocities [rad/s].
-            sample: the desired effector state (:class:`~control.trajectories.CartesianSample`,
+            sample: the desired effector state (:class:`~control.core.trajectories.CartesianSample`,
                 world frame).
         """
         n = self.nv

@@ -18,7 +18,7 @@ import numpy as np
 
 import youbot_model as ym
 from youbot_model import validate as val
-from youbot_model.tool_parser import USER_ERRORS, ToolParser, non_negative_int, report_user_error
+from control.apps.parser import USER_ERRORS, ToolParser, non_negative_int, report_user_error
 
 # ------------------------------------------------------------------------------- validate
 
@@ -137,7 +137,7 @@ KINEMATIC = ("kinematic-circle", "capture-line", "freedoms-pose")
 
 
 def _run_kinematic(args: argparse.Namespace):
-    from control import kinematic
+    from control.experiments import kinematic
 
     if args.scenario == "kinematic-circle":
         return kinematic.kinematic_circle(revolutions=args.revolutions, dt=args.period)
@@ -147,7 +147,7 @@ def _run_kinematic(args: argparse.Namespace):
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from control import scenarios
+    from control.experiments import scenarios
 
     out = Path(args.out) if args.out else None
     if args.scenario in KINEMATIC:
@@ -175,16 +175,16 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def _artefacts(result: object, args: argparse.Namespace) -> None:
     """--plots DIR and --html FILE of ``simulate``, from the run's log and metrics."""
-    from control.logs import load_log
+    from control.sim.logs import load_log
 
     log = load_log(result)
     if args.plots:
-        from control.plots import plot_log
+        from control.viz.plots import plot_log
 
         files = plot_log(log, args.plots)
         print(f"  plots: {len(files)} files in {args.plots}")
     if args.html:
-        from control.viz import write_html
+        from control.viz.playback import write_html
 
         info = write_html(log, args.html)
         print(f"  playback: {args.html} ({info.describe()})")
@@ -200,7 +200,7 @@ def _print_metrics(metrics: dict) -> None:
 
 
 def add_simulate(sub: argparse._SubParsersAction) -> None:
-    from control.scenarios import CONTROLLERS, PLANTS, SCENARIOS
+    from control.experiments.scenarios import CONTROLLERS, PLANTS, SCENARIOS
 
     names = [*SCENARIOS, *KINEMATIC]
     p = sub.add_parser("simulate", help="run a named scenario of the thesis (closed loop or kinematic)")
@@ -230,8 +230,8 @@ def add_simulate(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_play(args: argparse.Namespace) -> int:
-    from control import viz
-    from control.logs import load_log
+    from control.viz import playback as viz
+    from control.sim.logs import load_log
 
     log = load_log(args.log)
     opts = {"speed": args.speed, "start": args.start, "stop": args.stop, "fps": args.fps,
@@ -258,7 +258,7 @@ def add_play(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    from control.plots import FIGURES, plot_log
+    from control.viz.plots import FIGURES, plot_log
 
     files = plot_log(args.log, args.out, formats=args.format or ["png"], figures=args.figure or FIGURES)
     for f in files:
@@ -267,7 +267,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def add_plot(sub: argparse._SubParsersAction) -> None:
-    from control.plots import FIGURES, FORMATS
+    from control.viz.plots import FIGURES, FORMATS
 
     p = sub.add_parser("plot", help="thesis-style figures of a simulation log (PNG, SVG)")
     p.add_argument("log", metavar="LOG", help="log.npz, or the folder holding it")
@@ -282,36 +282,36 @@ def add_plot(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from control.demo import run_demo
+    from control.apps.demo import run_demo
 
     return run_demo(args.out, plant=args.plant, duration=args.duration)
 
 
 def add_bench(sub: argparse._SubParsersAction) -> None:
-    """``youbot bench ...`` is handed whole to :func:`control.bench.main` (see :func:`main`)."""
+    """``youbot bench ...`` is handed whole to :func:`control.experiments.bench.main` (see :func:`main`)."""
     sub.add_parser("bench", help="timing benchmark (= tools/bench.py; `youbot bench --help`)",
                    add_help=False)  # fmt: skip
 
 
 def add_sweep(sub: argparse._SubParsersAction) -> None:
-    """``youbot sweep ...`` is handed whole to :func:`control.sweep.main` (see :func:`main`)."""
+    """``youbot sweep ...`` is handed whole to :func:`control.experiments.sweep.main` (see :func:`main`)."""
     sub.add_parser("sweep", help="gain maps (= tools/sweep.py; `youbot sweep --help`)", add_help=False)
 
 
 def add_faults(sub: argparse._SubParsersAction) -> None:
-    """``youbot faults ...`` is handed whole to :func:`control.faults.main` (see :func:`main`)."""
+    """``youbot faults ...`` is handed whole to :func:`control.experiments.faults.main` (see :func:`main`)."""
     sub.add_parser("faults", help="fault-injection matrix (= tools/faults.py; `youbot faults --help`)",
                    add_help=False)  # fmt: skip
 
 
 def add_teach(sub: argparse._SubParsersAction) -> None:
-    """``youbot teach ...`` is handed whole to :func:`control.teach.main` (see :func:`main`)."""
+    """``youbot teach ...`` is handed whole to :func:`control.experiments.teach.main` (see :func:`main`)."""
     sub.add_parser("teach", help="teach and repeat: record hand guiding, smooth, replay (= tools/teach.py)",
                    add_help=False)  # fmt: skip
 
 
 def add_demo(sub: argparse._SubParsersAction) -> None:
-    from control.scenarios import PLANTS
+    from control.experiments.scenarios import PLANTS
 
     p = sub.add_parser("demo", help="the main demo: circle90 under adaptive control, plots and playback")
     p.add_argument("--out", default="out/demo", help="output directory (default out/demo)")
@@ -372,19 +372,19 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``youbot`` console script; returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["bench"]:  # the benchmark has its own options
-        from control.bench import main as bench_main
+        from control.experiments.bench import main as bench_main
 
         return bench_main(argv[1:])
     if argv[:1] == ["sweep"]:  # so has the sweep
-        from control.sweep import main as sweep_main
+        from control.experiments.sweep import main as sweep_main
 
         return sweep_main(argv[1:])
     if argv[:1] == ["teach"]:  # and teach and repeat
-        from control.teach import main as teach_main
+        from control.experiments.teach import main as teach_main
 
         return teach_main(argv[1:])
     if argv[:1] == ["faults"]:  # and the fault matrix
-        from control.faults import main as faults_main
+        from control.experiments.faults import main as faults_main
 
         return faults_main(argv[1:])
     args = build_parser().parse_args(argv)

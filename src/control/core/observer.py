@@ -18,7 +18,7 @@ The model terms are evaluated with Pinocchio's joint-torque regressor ``Y(q, v, 
 the parameters, so any estimate works, physical or not): ``p = [Y(q, 0, q̇) − Y(q, 0, 0)] π̂``,
 ``ĝ = Y(q, 0, 0) π̂``, ``Ĉq̇ = Y(q, q̇, 0) π̂ − ĝ`` and ``Ĉᵀq̇ = Ṁq̇ − Ĉq̇`` with
 ``Ṁq̇ = ∂/∂s [M(q + s q̇)] q̇`` by a central difference in s (error O(s²), s = 1e-4 s).  With an
-:class:`~control.adaptive.AdaptiveController` π̂ and the friction weights are its current
+:class:`~control.core.adaptive.AdaptiveController` π̂ and the friction weights are its current
 estimate (friction ``d̂ q̇ + f̂ tanh(q̇ / w)`` on the measured velocity); a fixed
 ``pinocchio.Model`` can be given instead.  The estimate is taken as a snapshot every
 ``refresh`` seconds, not at every sample: an adaptive controller also adapts to a push (its
@@ -55,7 +55,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from control.adaptive import AdaptiveController
+from control.core.adaptive import AdaptiveController
 from youbot_model import dynamics
 from youbot_model.exceptions import OptionError
 from youbot_model.validation import as_positive, as_vector
@@ -70,7 +70,7 @@ class MomentumObserver:
     """External joint torque from proprioception (module docstring).
 
     Args:
-        model: an :class:`~control.adaptive.AdaptiveController` (its current estimate is the
+        model: an :class:`~control.core.adaptive.AdaptiveController` (its current estimate is the
             model) or a ``pinocchio.Model`` / ``RobotWrapper`` (fixed model, friction from its
             ``damping`` and ``friction``).
         bandwidth: K_O [rad/s] (default 100: 63 % of a step in 10 ms).
@@ -314,13 +314,13 @@ def tool_force(model: pin.Model, q: object, tau_ext: object, frame: str = "gripp
 
 class ObserverRun:
     """The observer and the detector attached to a simulation (``on_step``), and the numbers
-    the issue asks for (used by :func:`control.scenarios.run_scenario` with ``observer=True``).
+    the issue asks for (used by :func:`control.experiments.scenarios.run_scenario` with ``observer=True``).
 
     Args:
         controller: the controller of the run (its estimate is the observer's model when it is
-            an :class:`~control.adaptive.AdaptiveController`).
+            an :class:`~control.core.adaptive.AdaptiveController`).
         model: the robot model (kinematics of :func:`tool_force`, the model otherwise).
-        disturbances: the run's :class:`~control.simulation.Disturbance` list (the truth the
+        disturbances: the run's :class:`~control.sim.simulation.Disturbance` list (the truth the
             metrics compare with; wrenches only).
         period: the control period [s] (the first sample's dt).
         frame: the tool frame of the force estimate.

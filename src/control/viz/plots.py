@@ -2,7 +2,7 @@
 
 ::
 
-    from control.plots import plot_log
+    from control.viz.plots import plot_log
     files = plot_log("out/demo/log.npz", "out/demo/plots", formats=("png", "svg"))
 
 One figure per file (only those the log has the fields for):
@@ -27,7 +27,7 @@ structure, with three copies of π (inertia, Coriolis, gravity subnets) for ``"s
 inertial parameters are grouped by kind — mass, first moment m·c, rotational inertia — and shown
 per body as the relative error against the true (plant) parameters of the log's model variant,
 ``‖π̂_g − π_g‖ / max(‖π_g‖, floor_g)`` with the floors 0.05 kg, 2e-3 kg·m, 2e-5 kg·m² (those of
-:func:`control.gains.parameter_scales`); the friction weights d̂ [N·m·s/rad] and f̂ [N·m] are shown
+:func:`control.core.gains.parameter_scales`); the friction weights d̂ [N·m·s/rad] and f̂ [N·m] are shown
 as they are, the true values dashed.
 """
 
@@ -40,7 +40,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from control.logs import Log, load_log
+from control.sim.logs import Log, load_log
 from youbot_model import dynamics
 from youbot_model.exceptions import OptionError, UnknownNameError
 
@@ -65,7 +65,7 @@ def plot_log(log_or_path: object, out_dir: str | Path, formats: Sequence[str] = 
     """Write the figures of a log (module docstring) into ``out_dir``.
 
     Args:
-        log_or_path: anything :func:`control.logs.load_log` reads (a ``log.npz``, its folder,
+        log_or_path: anything :func:`control.sim.logs.load_log` reads (a ``log.npz``, its folder,
             a result, a dict of arrays).
         out_dir: folder for the files (created).
         formats: any of ``"png"``, ``"svg"``, ``"pdf"``.

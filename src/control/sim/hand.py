@@ -14,7 +14,7 @@ while the hand is in contact (``t_on ≤ t < t_off``), zero otherwise.  A stiff 
 goal feels ``F ≈ K (h − h(t_on))``; an arm that gives way feels only what it takes to move it.
 
 * :class:`HandPath` — the hand point: waypoints reached one after the other, each leg a
-  minimum-jerk (quintic) step of :func:`control.trajectories.smooth_step`, at rest at every
+  minimum-jerk (quintic) step of :func:`control.core.trajectories.smooth_step`, at rest at every
   waypoint (a hand guiding the arm through "a series of motions").
 * :func:`push_path` — a push: the hand meets the tool moving at ``speed`` along a direction and
   comes to rest ``distance`` further, ``h = L (1 − (1 − τ/T)³)`` with ``T = 3 L / speed``
@@ -22,7 +22,7 @@ goal feels ``F ≈ K (h − h(t_on))``; an arm that gives way feels only what it
 * :class:`VirtualHand` — path + grip + contact window: the force at a tool state.
 * :class:`HandOnPlant` — a plant wrapper: before every control period it reads the tool's
   position and velocity from the plant and applies the hand's force as an external wrench at the
-  tool (:meth:`control.plants.Plant.set_external_wrench`, held over the period as the torque is),
+  tool (:meth:`control.sim.plants.Plant.set_external_wrench`, held over the period as the torque is),
   and records it (``hand_t``, ``hand_force``, ``hand_point`` for the log).
 
 Units: SI (m, m/s, N, s); every vector in the world frame (``base_footprint``).
@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from control.trajectories import smooth_step
+from control.core.trajectories import smooth_step
 from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError, UnknownNameError
 from youbot_model.validation import as_positive, as_vector
 
@@ -251,11 +251,11 @@ class HandOnPlant:
     Everything but :meth:`step` is the wrapped plant's.  :meth:`step` evaluates the hand force
     at the plant's state at the start of the period (the state the controller measured) and
     applies it as the wrench ``[F; 0]`` at the tool frame for the period, after whatever the
-    simulation applied (:func:`control.simulation.simulate` clears the externals every period;
+    simulation applied (:func:`control.sim.simulation.simulate` clears the externals every period;
     a disturbance at the tool frame itself would be replaced).
 
     Args:
-        plant: a :class:`control.plants.Plant`.
+        plant: a :class:`control.sim.plants.Plant`.
         hand: the :class:`VirtualHand`.
         frame: the tool frame the hand grips (the plant's tool frame, default ``gripper_tip``):
             the force is computed at the plant's tool point, so it must be applied there.
@@ -263,14 +263,14 @@ class HandOnPlant:
     Raises:
         UnknownNameError: ``frame`` is not a frame of the plant's model (the message lists the
             valid ones); OptionError: ``frame`` is not the plant's tool frame, ``hand`` has no
-            ``force``/``path``, or ``plant`` is not a :class:`control.plants.Plant`.
+            ``force``/``path``, or ``plant`` is not a :class:`control.sim.plants.Plant`.
     """
 
     def __init__(self, plant: Any, hand: VirtualHand, frame: str = TOOL):
         model = getattr(plant, "true_model", None)
         if model is None or not all(callable(getattr(plant, a, None)) for a in
                                     ("step", "tool_pose", "tool_velocity", "set_external_wrench")):
-            raise OptionError(f"plant: expected a control.plants.Plant, got {type(plant).__name__}")
+            raise OptionError(f"plant: expected a control.sim.plants.Plant, got {type(plant).__name__}")
         if not isinstance(frame, str) or not model.existFrame(frame):
             raise UnknownNameError("frame", frame, [f.name for f in model.frames])
         tool = getattr(plant, "_tool_name", frame)

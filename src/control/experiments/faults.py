@@ -1,5 +1,5 @@
 """Fault injection (issue 9): named faults as data, run on both plants behind the
-:class:`~control.safety.SafeController`, each checked against a bound derived before the run.
+:class:`~control.core.safety.SafeController`, each checked against a bound derived before the run.
 
 ::
 
@@ -18,7 +18,7 @@ per run (one period of the excitation):
   gain margin ≥ 2 of the one-period-delayed loop for every mode gain s (the eigenvalues of
   M⁻¹M̂, K_v = k M̂ scales the true loop's modes by them) — which sets ω
   (:func:`delay_bandwidth`), the same gains for every fault.  The reference is
-  :func:`control.scenarios.moderate_reference`; the noise is one encoder tick of the youBot; the
+  :func:`control.experiments.scenarios.moderate_reference`; the noise is one encoder tick of the youBot; the
   ``limit`` fault drives arm_joint_4 past its lower limit.  The linear bounds below hold for
   this loop: the tool's exit status is its verdict.
 * ``stress``: ``frantic`` (the hardware demo's excitation) at ω = 150 rad/s, at the torque
@@ -31,16 +31,16 @@ The fault ``none`` is the fault-free run of the same plant and matrix: its maxim
 **How each fault is applied** (:data:`FAULTS`):
 
 * ``noise``: encoder noise σ_q, the velocity noise of a two-sample difference σ_q̇ = √2 σ_q / T,
-  quantisation Δ (:class:`~control.simulation.SimConfig` fields): σ_q = Δ = 2.2e-5 rad (primary:
+  quantisation Δ (:class:`~control.sim.simulation.SimConfig` fields): σ_q = Δ = 2.2e-5 rad (primary:
   one tick of the youBot's wrist encoder, 4000 ticks per motor turn through 1:71) or 1e-4 rad
   (stress: 4.5-10 ticks, pessimistic);
-* ``drop``: every 10th sample lost (the ``sensor`` hook of :func:`~control.simulation.simulate`
+* ``drop``: every 10th sample lost (the ``sensor`` hook of :func:`~control.sim.simulation.simulate`
   returns None): the controller is not called, the plant keeps the previous torque for that
   period, the next call gets dt = 2T — a missed cycle for the watchdog (budget 1.5 T), which the
   ``SafeController`` passes on clamped to 1.5 T;
 * ``delay``: every torque applied one period late (the ``actuator`` hook);
 * ``jitter``: periods uniform in 2.5 ± 1 ms (the controller is told each true dt);
-* ``payload``: 0.5 kg picked up at the tool at t = 5 s (:class:`~control.simulation.PayloadEvent`);
+* ``payload``: 0.5 kg picked up at the tool at t = 5 s (:class:`~control.sim.simulation.PayloadEvent`);
 * ``friction``: the plant's damping and Coulomb friction twice the model's (``friction_scale=2``);
 * ``push``: 5 N at the tool (3 N sideways, 4 N down) for 0.3 s from t = 5 s;
 * ``limit``: from t = 3 s the reference of one joint (primary: ``arm_joint_4``, lower limit, 4 s
@@ -54,7 +54,7 @@ The fault ``none`` is the fault-free run of the same plant and matrix: its maxim
 * ``nan-raise``: the NaN of ``nan`` under ``policy="raise"``: the run stops at t = 3 s.
 
 **The bounds** come from the sampled error dynamics of one joint-space mode with the designed
-gains (:func:`control.gains.sampled_error_matrix`: ë + (λ+k) ė + λk e = d with the torque held over
+gains (:func:`control.core.gains.sampled_error_matrix`: ë + (λ+k) ė + λk e = d with the torque held over
 a period), which the inertia-shaped feedback gives every joint with a correct model: ``g`` is the
 error's response to a unit acceleration disturbance d held over one period, ``‖g‖₁`` its ℓ1 norm
 (a bound on the error under any |d| ≤ 1 rad/s²) and ``‖g‖₂`` its ℓ2 norm (the error's standard
@@ -88,14 +88,14 @@ import numpy as np
 import pinocchio as pin
 
 import youbot_model as ym
-from control import scenarios
-from control.gains import _gain_margin, design_gains, sampled_error_matrix
-from control.safety import KINDS, SafeController
-from control.simulation import Disturbance, PayloadEvent, SimConfig, SimResult, simulate
-from control.trajectories import JointSample
+from control.experiments import scenarios
+from control.core.gains import _gain_margin, design_gains, sampled_error_matrix
+from control.core.safety import KINDS, SafeController
+from control.sim.simulation import Disturbance, PayloadEvent, SimConfig, SimResult, simulate
+from control.core.trajectories import JointSample
 from youbot_model.exceptions import LogError, OptionError, SafetyError, UnknownNameError
 from youbot_model.perturb import perturbed_model
-from youbot_model.tool_parser import USER_ERRORS, report_user_error
+from control.apps.parser import USER_ERRORS, report_user_error
 from youbot_model.validation import as_seed
 
 __all__ = ["FAULTS", "MATRICES", "PLANTS", "Fault", "Matrix", "a_priori", "delay_bandwidth", "faults_of",
@@ -310,7 +310,7 @@ def mode_gain_range(truth: pin.Model, believed: pin.Model, Q: np.ndarray) -> tup
 
 def delayed_margin(omega: float, period: float, s_range: tuple[float, float], n: int = 21) -> float:
     """The smallest gain margin of the one-period-delayed sampled loop with λ = ω, k = s ω over
-    mode gains s in ``s_range`` (:func:`control.gains.design_gains` with ``delay_steps=1`` at s = 1)."""
+    mode gains s in ``s_range`` (:func:`control.core.gains.design_gains` with ``delay_steps=1`` at s = 1)."""
     return min(_gain_margin(omega, s * omega, period, 1) for s in np.linspace(*s_range, n))
 
 
@@ -484,7 +484,7 @@ class Fault:
 
     Attributes:
         name, description: the fault.
-        sim: extra :class:`~control.simulation.SimConfig` fields (noise, jitter, payloads, ...).
+        sim: extra :class:`~control.sim.simulation.SimConfig` fields (noise, jitter, payloads, ...).
         friction_scale: the plant's friction factor.
         sensor, actuator: factories ``f(model) -> hook`` of :func:`simulate`'s hooks (or None).
         reference: ``f(reference, model, matrix) -> reference`` (or None).
@@ -827,7 +827,7 @@ class _Run(NamedTuple):
 
 
 def _simulate(fault: Fault, plant: str, duration: float, seed: int, matrix: Matrix, bandwidth: float) -> _Run:
-    from control.plants import make_plant
+    from control.sim.plants import make_plant
 
     robot = ym.load("fixed", "kuka")
     base = matrix.reference(robot.model)
@@ -1310,8 +1310,8 @@ def _jsonable(x: Any) -> Any:
 
 
 def build_parser():
-    from control.cli import _positive_float
-    from youbot_model.tool_parser import ToolParser, non_negative_int
+    from control.apps.cli import _positive_float
+    from control.apps.parser import ToolParser, non_negative_int
 
     p = ToolParser(prog="faults", description="Fault injection: every fault x plant under the "
                    "SafeController, on the primary task (with headroom) and the stress task (frantic), "

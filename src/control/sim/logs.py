@@ -2,13 +2,13 @@
 
 Two layouts exist:
 
-* **closed loop** (:func:`control.scenarios.save`, ``youbot simulate <scenario> --out DIR``):
+* **closed loop** (:func:`control.experiments.scenarios.save`, ``youbot simulate <scenario> --out DIR``):
   ``t`` (n,) [s]; ``q``, ``dq``, ``q_d``, ``dq_d``, ``ddq_d``, ``e`` (n, nv) [rad, rad/s, rad/s²];
   ``tau`` and ``tau_<subnet>`` (n, nv) [N·m]; ``tool_pos``, ``tool_pos_d`` (n, 3) [m] and
   ``tool_rot``, ``tool_rot_d`` (n, 3, 3), world frame; ``status`` (n,); ``t_w`` (m,) [s] and
   ``weights`` (m, P); ``effort_limit`` (nv,) [N·m]; ``joint_names`` (nv,); ``base``, ``params``,
   ``gripper`` (the model variant).
-* **kinematic** (:mod:`control.kinematic`, ``youbot simulate kinematic-circle --out DIR``):
+* **kinematic** (:mod:`control.experiments.kinematic`, ``youbot simulate kinematic-circle --out DIR``):
   ``t``; ``q``, ``dq`` of the solved joints; ``p``, ``R`` (tool pose), ``p_d``, ``R_d``
   (desired), world frame; ``position_error`` (n, 3) [m]; ``orientation_error`` (n, 3) [rad];
   ``joint_names``; ``base_pose`` (n, 3) [m, m, rad] for a moving base.  :func:`load_log` renames
@@ -237,7 +237,7 @@ def load_log(source: object) -> Log:
 
     Args:
         source: a ``log.npz`` path, a folder holding ``log.npz`` (and ``result.json``), a
-            :class:`~control.simulation.SimResult` or :class:`~control.kinematic.KinematicResult`
+            :class:`~control.sim.simulation.SimResult` or :class:`~control.experiments.kinematic.KinematicResult`
             (``.log`` and ``.metrics``), a mapping of arrays, or a :class:`Log` (returned as is).
 
     Raises:

@@ -974,7 +974,7 @@ int cartesian_step(GuidanceKernel &g, AdaptiveKernel &c, py::handle q, py::handl
 
 }  // namespace
 
-PYBIND11_MODULE(_fastpath, m) {
+PYBIND11_MODULE(_ext, m) {
   m.doc() = "Compiled hot path of the youBot control loop (see control/fastpath.py)";
   m.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;
   py::class_<AdaptiveKernel>(m, "AdaptiveKernel")

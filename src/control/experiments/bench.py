@@ -5,13 +5,13 @@
 ``base="freedoms"`` mode: every joint solved), the median and the 99th percentile of the time
 per call of
 
-* ``control_step``: one full adaptive control step, :meth:`control.loop.CartesianLoop.step`
+* ``control_step``: one full adaptive control step, :meth:`control.core.loop.CartesianLoop.step`
   from a Cartesian sample: the guidance update (FK, J, J̇q̇, damped least squares) then the
   adaptive torque (regressor, torque, saturation, weight update), with ``record_subnets=False``
   (the loop's fast path); ``control_step_composed`` the same as two calls
   (:meth:`JacobianGuidance.update`, then :meth:`AdaptiveController.torque`);
   ``control_step_subnets`` with the per-subnet torques recorded; ``control_step_nn`` the loop
-  step of ``adaptive-nn`` (the learned residual subnet, :data:`control.scenarios.NN_OPTIONS`;
+  step of ``adaptive-nn`` (the learned residual subnet, :data:`control.experiments.scenarios.NN_OPTIONS`;
   headline ``nn_step_ratio`` = its median over ``control_step``'s, ``nn_torque_ratio`` the same
   for the torque alone); ``control_step_python``
   the composed step on the Python code (``fast=False``: no compiled kernel), the column
@@ -19,7 +19,7 @@ per call of
 * ``guidance`` and ``torque`` alone, the Slotine–Li ``regressor``
   (:func:`youbot_model.dynamics.slotine_li_regressor`, the public, checked call),
   ``kinematics`` (FK + world-aligned tool Jacobian + ``J̇q̇``), and one 1 ms ``plant_step`` of
-  :class:`~control.plants.PinocchioPlant` and of :class:`~control.plants.MuJoCoPlant`;
+  :class:`~control.sim.plants.PinocchioPlant` and of :class:`~control.sim.plants.MuJoCoPlant`;
 
 and, side by side with the ratio, the same quantities computed with the project's numpy
 implementation of the thesis' formulas (:mod:`youbot_model.poe`, :mod:`youbot_model.lagrange`):
@@ -40,14 +40,14 @@ implementation of the thesis' formulas (:mod:`youbot_model.poe`, :mod:`youbot_mo
   (without the plant's Newton iterations at the kink of ``tanh``, which are rare).
 
 Finally the closed loop: simulated seconds per wall-clock second of the ``frantic`` scenario at
-1 ms on both plants (:func:`control.scenarios.run_scenario`, ``--sim-duration`` simulated
+1 ms on both plants (:func:`control.experiments.scenarios.run_scenario`, ``--sim-duration`` simulated
 seconds, default 5 s instead of the scenario's 60 s; everything the loop does per period is
 included: reference sampling, logging, metrics).
 
 Timing: every quantity is called ``--repeat`` times (default 5000; 1000 for the slow
 reference), each call timed alone with ``time.perf_counter``, after a warm-up, with the garbage
 collector disabled; the states cycle through 1000 precomputed ones near the circles' start pose
-(:data:`control.scenarios.CIRCLE_START_DEG`, away from singularities)
+(:data:`control.experiments.scenarios.CIRCLE_START_DEG`, away from singularities)
 (consistent Cartesian samples: the tool's own pose moved by 20 µm, a tracking error of
 ~1e-4 rad, no torque saturates).  Medians and p99 are
 printed per call in µs, with the spread; a timing is flagged *noisy* when ``p99 > 3 × median``
@@ -79,14 +79,14 @@ import numpy as np
 import pinocchio as pin
 
 import youbot_model as ym
-from control.adaptive import AdaptiveController
-from control.guidance import JacobianGuidance
-from control.loop import CartesianLoop
-from control.scenarios import CIRCLE_START_DEG, NN_OPTIONS
-from control.trajectories import CartesianSample
+from control.core.adaptive import AdaptiveController
+from control.core.guidance import JacobianGuidance
+from control.core.loop import CartesianLoop
+from control.experiments.scenarios import CIRCLE_START_DEG, NN_OPTIONS
+from control.core.trajectories import CartesianSample
 from youbot_model import dynamics, lagrange, poe, screws
 from youbot_model.perturb import perturbed_model
-from youbot_model.tool_parser import ToolParser
+from control.apps.parser import ToolParser
 from youbot_model.validation import as_vector
 
 __all__ = ["NOISY_IQR", "NOISY_P99", "main", "run", "time_calls"]
@@ -221,7 +221,7 @@ class _Case:
             self.targets.append((q + res.e_q, res.dq_d, res.ddq_d))
         self.pm = poe.extract(m, _TOOL)
         self.plants: dict[str, Any] = {}
-        from control.plants import MuJoCoPlant, PinocchioPlant
+        from control.sim.plants import MuJoCoPlant, PinocchioPlant
 
         self.plants["pinocchio"] = PinocchioPlant(robot)
         self.plant_py = PinocchioPlant(robot, fast=False)
@@ -468,7 +468,7 @@ def _agreement(case: _Case, ref: _ReferenceStep) -> dict[str, float]:
 
 
 def _sim(plant: str, duration: float, **controller_options: Any) -> dict[str, float]:
-    from control.scenarios import run_scenario
+    from control.experiments.scenarios import run_scenario
 
     res = run_scenario("frantic", plant=plant, duration=duration, progress=False,
                        controller_options=controller_options or None)  # fmt: skip
@@ -500,7 +500,7 @@ def _profile(case: _Case, top: int, sim_duration: float) -> str:
     pr.disable()
     text.write(f"--- cProfile: 3000 control steps, {case.base} (top {top} by own time)\n")
     pstats.Stats(pr, stream=text).sort_stats("tottime").print_stats(top)
-    from control.scenarios import run_scenario
+    from control.experiments.scenarios import run_scenario
 
     pr = cProfile.Profile()
     pr.enable()
@@ -541,7 +541,7 @@ def machine() -> dict[str, Any]:
         versions["scipy"] = scipy.__version__
     except ImportError:  # pragma: no cover - a dependency
         versions["scipy"] = None
-    from control import fastpath
+    from control.core import fastpath
 
     return {"cpu": cpu, "cores": os.cpu_count(), "usable_cores": usable, "platform": platform.platform(),
             "load_average": _load(), "versions": versions,
@@ -682,7 +682,7 @@ def report(res: dict[str, Any]) -> str:
         f"load average (1, 5, 15 min): before {mi['load_average']}, after {mi.get('load_average_after')}; "
         f"CPU time of the machine during the run: {_share(mi.get('cpu_share_during_run'))}",
         "versions: " + ", ".join(f"{k} {val}" for k, val in v.items()),
-        "compiled kernels (control._fastpath): " + ("yes" if mi.get("compiled_kernels") else
+        "compiled kernels (control.core.fastpath._ext): " + ("yes" if mi.get("compiled_kernels") else
                                                      f"NO ({mi.get('compiled_kernels_reason')})"),
         f"per call: {res['repeat']} calls (reference {res['repeat_reference']}), warm-up {res['warmup']}, "
         f"gc off; timer overhead {res['timer_overhead_us']:.2f} us (not subtracted); CPU = this thread's "
