@@ -79,6 +79,7 @@ __all__ = [
     "inverse_dynamics",
     "joint_torque_regressor",
     "mass_matrix",
+    "symmetrised",
     "n_parameters",
     "parameter_vector",
     "set_parameter_vector",
@@ -166,6 +167,16 @@ def mass_matrix(model: pin.Model, data: pin.Data, q: object) -> np.ndarray:
     """
     q = _vec(q, model.nq, "q", _Q)
     return pin.crba(model, data, q)
+
+
+def symmetrised(M: np.ndarray) -> np.ndarray:
+    """The full symmetric matrix whose upper triangle is that of ``M`` (a new array).
+
+    Pinocchio's C++ CRBA, and so ``data.M`` as other algorithms leave it, holds only the upper
+    triangle of the joint-space inertia; this mirrors it into the lower one, whatever the lower
+    triangle held.  Units are those of ``M`` (kg·m², kg·m or kg for an inertia).
+    """
+    return np.triu(M) + np.triu(M, 1).T
 
 
 def coriolis_matrix(model: pin.Model, data: pin.Data, q: object, dq: object) -> np.ndarray:

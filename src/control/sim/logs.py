@@ -24,6 +24,7 @@ Every problem is a :class:`youbot_model.exceptions.LogError` naming the file and
 from __future__ import annotations
 
 import json
+import math
 import zipfile
 import zlib
 from collections.abc import Mapping
@@ -36,7 +37,7 @@ import pinocchio as pin
 import youbot_model as ym
 from youbot_model.exceptions import LogError
 
-__all__ = ["FIELD_INFO", "Log", "load_log"]
+__all__ = ["FIELD_INFO", "Log", "jsonable", "load_log"]
 
 #: What each field holds (for error messages): description, unit, shape.
 FIELD_INFO: dict[str, str] = {
@@ -57,6 +58,28 @@ FIELD_INFO: dict[str, str] = {
     "position_error": "tool position error p_d - p [m], shape (n, 3)",
     "base_pose": "moving base pose (x [m], y [m], yaw [rad]), shape (n, 3)",
 }
+
+def jsonable(x: Any) -> Any:
+    """``x`` made writable by ``json.dumps(..., allow_nan=False)``: the one JSON sanitiser of the
+    toolkit's result files.
+
+    Mappings become dicts with string keys, tuples and lists become lists, numpy arrays become
+    (nested) lists, numpy scalars become Python ones, and non-finite floats become the strings
+    ``"inf"``, ``"-inf"`` and ``"nan"`` (JSON has no such numbers).  Everything else is returned
+    as it is.
+    """
+    if isinstance(x, Mapping):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return jsonable(x.tolist())
+    if isinstance(x, np.generic):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return str(x)
+    return x
+
 
 _KINEMATIC_RENAMES = {"p": "tool_pos", "R": "tool_rot", "p_d": "tool_pos_d", "R_d": "tool_rot_d"}
 #: Fields with one row per sample of ``t`` and their trailing shape ("nv" = one column per joint).
