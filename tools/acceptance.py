@@ -12,8 +12,8 @@ import json
 import sys
 import time
 
-from control.experiments.scenarios import run_scenario
 from control.apps.parser import ToolParser
+from control.experiments.scenarios import run_scenario
 
 #: (label, scenario, plant, controller, period [s], jitter [s], duration [s])
 RUNS = [

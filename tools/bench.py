@@ -1,15 +1,7 @@
 #!/usr/bin/env python3
-"""Benchmark of the control loop (= ``youbot bench``): median and p99 per call of the adaptive
-control step, regressor, kinematics and plant steps next to the numpy thesis formulas, and the
-closed-loop real-time factor of ``frantic``.
+"""``python tools/<file>.py ARGS`` runs ``youbot <command> ARGS`` in a checkout (``youbot --help``)."""
 
-Usage: ``python tools/bench.py [--quick] [--json FILE] [--repeat N] [--sim-duration S]
-[--base fixed|planar] [--profile N]``.  See :mod:`control.experiments.bench`.
-"""
-
-import sys
-
-from control.experiments.bench import main
+from control.apps.cli import run_tool
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_tool(__file__)

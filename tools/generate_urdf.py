@@ -1,9 +1,7 @@
 #!/usr/bin/env python3
-"""Regenerate (``--write-all``) or verify (``--check``) the shipped URDFs from the xacro source."""
+"""``python tools/<file>.py ARGS`` runs ``youbot <command> ARGS`` in a checkout (``youbot --help``)."""
 
-import sys
-
-from youbot_model.description import main
+from control.apps.cli import run_tool
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_tool(__file__)

@@ -41,10 +41,11 @@ from pathlib import Path
 import numpy as np
 
 import youbot_model as ym
-from control.apps.cli import _arg_type, _json_default
+from control.apps.parser import USER_ERRORS, ToolParser, non_negative_int, report_user_error
+from control.apps.parser import arg_type as _arg_type
+from control.sim.logs import jsonable
 from youbot_model import dynamics
 from youbot_model import identify as idf
-from control.apps.parser import USER_ERRORS, ToolParser, non_negative_int, report_user_error
 from youbot_model.validate import validate_model
 
 _positive = _arg_type(float, lambda v: math.isfinite(v) and v > 0, "a positive number")
@@ -252,7 +253,7 @@ def _run(args: argparse.Namespace) -> int:
                               **{f"rms_{k}_Nm": v.rms.tolist() for k, v in evals.items()}}
             if floor is not None:
                 doc["holdout"].update({f"ratio_{k}": (v.rms / floor).tolist() for k, v in evals.items()})
-        Path(args.json).write_text(json.dumps(doc, indent=1, default=_json_default) + "\n")  # fmt: skip
+        Path(args.json).write_text(json.dumps(jsonable(doc), indent=1) + "\n")  # fmt: skip
     return 0 if ok else 1
 
 

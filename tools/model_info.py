@@ -1,10 +1,7 @@
 #!/usr/bin/env python3
-"""Joints, limits, masses and the tool pose at the named poses (= ``youbot info``).
-
-Usage: ``python tools/model_info.py [--base fixed|yaw|planar] [--params kuka|thesis|PATH]``.
-"""
+"""``python tools/<file>.py ARGS`` runs ``youbot <command> ARGS`` in a checkout (``youbot --help``)."""
 
 from control.apps.cli import run_tool
 
 if __name__ == "__main__":
-    run_tool("info")
+    run_tool(__file__)

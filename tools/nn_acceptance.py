@@ -27,9 +27,9 @@ import time
 
 import numpy as np
 
+from control.apps.parser import USER_ERRORS, ToolParser, non_negative_int, report_user_error
 from control.experiments.scenarios import NN_OPTIONS, PLANTS, run_scenario
 from youbot_model.exceptions import YoubotError
-from control.apps.parser import USER_ERRORS, ToolParser, non_negative_int, report_user_error
 
 FINAL_WINDOW = 10.0  # [s]: one period of the frantic excitation
 REQUIRED_RATIO = 2.0  # the learned subnet must at least halve the final error
@@ -84,8 +84,8 @@ def long_run(duration, options, plant="pinocchio"):
     """A long ``adaptive-nn`` run (rich friction): the NN weight norms every 0.1 s and the max |e|
     per 10 s window."""
     import youbot_model as ym
-    from control.sim.plants import make_plant
     from control.experiments.scenarios import get, make_controller
+    from control.sim.plants import make_plant
     from control.sim.simulation import SimConfig, simulate
     from youbot_model.perturb import perturbed_model
 

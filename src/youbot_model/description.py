@@ -6,7 +6,7 @@ twelve shipped combinations are generated once (``make urdf``) and kept under
 ``urdf/generated/``; a test regenerates them and fails if they differ.  A parameter file given as
 a path (e.g. an identified robot) is expanded on demand into a cache directory.
 
-Run ``python -m youbot_model.description --write-all`` to regenerate the shipped URDFs and
+Run ``youbot generate-urdf --write-all`` to regenerate the shipped URDFs and
 ``--check`` to verify them.
 """
 
@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import sys
 import xml.parsers.expat
 from pathlib import Path
 from typing import NamedTuple
@@ -22,7 +21,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from youbot_model.exceptions import DescriptionError, ParameterError, UnknownNameError, YoubotError
+from youbot_model.exceptions import DescriptionError, ParameterError, UnknownNameError
 from youbot_model.params import (
     FINGER_JOINT_NAMES,
     PARAM_SETS,
@@ -31,7 +30,6 @@ from youbot_model.params import (
     params_path,
     urdf_dir,
 )
-from control.apps.parser import ToolParser
 
 #: Base variants: welded to the ground, yaw only (thesis' 6-joint case), planar x-y-yaw (8 joints).
 BASES: tuple[str, ...] = ("fixed", "yaw", "planar")
@@ -332,33 +330,3 @@ def _check_gripper(gripper: object) -> bool:
 def shipped_variants() -> list[tuple[str, str, bool]]:
     """All (base, params, gripper) combinations whose URDF is shipped."""
     return [(b, p, g) for b in BASES for p in PARAM_SETS for g in (True, False)]
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``--write-all`` regenerates the shipped URDFs; ``--check`` compares them (exit 1 if stale)."""
-    ap = ToolParser(prog="python -m youbot_model.description", description=__doc__)
-    ap.add_argument("--write-all", action="store_true", help="regenerate urdf/generated/*.urdf")
-    ap.add_argument("--check", action="store_true", help="exit 1 if a shipped URDF is stale")
-    args = ap.parse_args(argv)
-    stale = []
-    try:
-        for base, params, gripper in shipped_variants():
-            text = generate_urdf(base, params, gripper)
-            path = urdf_dir() / "generated" / urdf_filename(base, params, gripper)
-            if args.write_all:
-                path.parent.mkdir(parents=True, exist_ok=True)
-                path.write_text(text)
-                print(f"wrote {path}")
-            elif not path.is_file() or path.read_text() != text:
-                stale.append(path.name)
-    except YoubotError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    if stale:
-        print("stale: " + ", ".join(stale), file=sys.stderr)
-        return 1
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

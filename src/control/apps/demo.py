@@ -9,11 +9,12 @@ into ``out`` (default ``out/demo``):
 * ``plots/*.png`` (:func:`control.viz.plots.plot_log`, ``plots/summary.png`` the one-page sheet),
 * ``playback.html`` (:func:`control.viz.playback.write_html`: open it from disk in any browser),
 
-and prints a summary table.  About 8 s of simulation wall time for the 15 s on one core.
+and prints a summary table.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 from pathlib import Path
@@ -21,7 +22,26 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from control.apps.parser import positive_float
+from control.sim.plants import KINDS
+
+__all__ = ["HELP", "NAME", "SCENARIO", "add_arguments", "run", "run_demo", "summary_table"]
+
+NAME = "demo"
+HELP = "the main demo: circle90 under adaptive control, plots and playback"
 SCENARIO = "circle90"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``youbot demo``."""
+    p.add_argument("--out", default="out/demo", help="output directory (default out/demo)")
+    p.add_argument("--plant", choices=KINDS, default="pinocchio")
+    p.add_argument("--duration", type=positive_float, help="simulated time [s] (default 15)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the demo; 0 when the run was stable, else 1."""
+    return run_demo(args.out, plant=args.plant, duration=args.duration)
 
 
 def summary_table(metrics: dict[str, Any], log: dict[str, np.ndarray], timings: dict[str, float]) -> str:
@@ -57,10 +77,10 @@ def run_demo(out: str | Path = "out/demo", plant: str = "pinocchio", duration: f
         stream: where to print (default stdout).
         progress: show the simulation's progress bar (None: on a terminal).
     """
-    from control.viz import plots
     from control.experiments import scenarios
-    from control.viz import playback as viz
     from control.sim.logs import load_log
+    from control.viz import playback as viz
+    from control.viz import plots
 
     stream = stream or sys.stdout
     out = Path(out)

@@ -1310,7 +1310,7 @@ def _jsonable(x: Any) -> Any:
 
 
 def build_parser():
-    from control.apps.cli import _positive_float
+    from control.apps.parser import positive_float as _positive_float
     from control.apps.parser import ToolParser, non_negative_int
 
     p = ToolParser(prog="faults", description="Fault injection: every fault x plant under the "

@@ -66,7 +66,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from control.apps.cli import _arg_type
+from control.apps.parser import arg_type as _arg_type
 from youbot_model.exceptions import OptionError, UnknownNameError
 from control.apps.parser import USER_ERRORS, ToolParser, report_user_error
 

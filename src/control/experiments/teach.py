@@ -575,7 +575,7 @@ def run_teach(plant: str = "pinocchio", controller: str = "adaptive", period: fl
 
 
 def _parser() -> argparse.ArgumentParser:
-    from control.apps.cli import _arg_type
+    from control.apps.parser import arg_type as _arg_type
     from control.core.controller import PERIOD_RANGE
     from control.experiments.scenarios import PLANTS
     from control.apps.parser import ToolParser, non_negative_int

@@ -1,0 +1,115 @@
+"""``youbot simulate``: run a named scenario of the thesis, closed loop or kinematic.
+
+The closed-loop scenarios (:data:`control.experiments.scenarios.SCENARIOS`) run a controller on a
+plant and print their metrics; ``--out DIR`` writes ``log.npz`` and ``result.json``, ``--html``
+the meshcat playback and ``--plots`` the figures.  Exit status 0 when the run was stable, 1 when
+not, 2 for a user error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from control.apps.parser import non_negative_float, non_negative_int, positive_float, positive_int
+from control.experiments.scenarios import CONTROLLERS, PLANTS, SCENARIOS
+from control.sim.logs import jsonable
+
+__all__ = ["HELP", "KINEMATIC", "NAME", "add_arguments", "print_metrics", "run"]
+
+NAME = "simulate"
+HELP = "run a named scenario of the thesis (closed loop or kinematic)"
+
+#: Purely kinematic scenarios (joints as double integrators, thesis eq. 23).
+KINEMATIC = ("kinematic-circle", "capture-line", "freedoms-pose")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``youbot simulate``."""
+    names = [*SCENARIOS, *KINEMATIC]
+    p.add_argument("scenario", choices=names, metavar="SCENARIO", help=", ".join(names))
+    p.add_argument("--plant", choices=PLANTS, default="pinocchio")
+    p.add_argument("--controller", choices=CONTROLLERS, help="default: the scenario's")
+    p.add_argument("--period", type=positive_float, default=1e-3, help="control period [s]")
+    p.add_argument("--jitter", type=non_negative_float, default=0.0, help="period jitter half-width [s]")
+    p.add_argument("--duration", type=positive_float, help="simulated time [s]")
+    p.add_argument("--perturb", type=non_negative_float, help="controller parameter error fraction")
+    p.add_argument("--seed", type=non_negative_int, default=0)
+    p.add_argument("--params", default="kuka", help="the plant's parameter set (the truth)")
+    p.add_argument("--revolutions", type=positive_int, default=25, help="kinematic-circle only")
+    p.add_argument("--out", help="directory for log.npz and result.json")
+    p.add_argument("--html", help="also write the meshcat playback as this self-contained HTML file")
+    p.add_argument("--plots", metavar="DIR", help="also write the plots (PNG) into this directory")
+    p.add_argument("--observer", action="store_true",
+                   help="run the momentum observer and contact detector (always on for push); adds "
+                        "detected, detection_latency_s, direction_error_deg, false_alarms to result.json")
+    p.add_argument("--rich-friction", action="store_true",
+                   help="plant friction richer than the controller's model: Stribeck on the Pinocchio "
+                        "plant (F_s = 1.5 F_c, v_s = 0.05 rad/s); MuJoCo's friction loss is true stiction")
+
+
+def _run_kinematic(args: argparse.Namespace) -> Any:
+    from control.experiments import kinematic
+
+    if args.scenario == "kinematic-circle":
+        return kinematic.kinematic_circle(revolutions=args.revolutions, dt=args.period)
+    if args.scenario == "capture-line":
+        return kinematic.object_capture_line(dt=args.period)
+    return kinematic.freedoms_pose_tracking(dt=args.period)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the scenario, print its metrics, write the requested outputs."""
+    from control.experiments import scenarios
+
+    out = Path(args.out) if args.out else None
+    if args.scenario in KINEMATIC:
+        res = _run_kinematic(args)
+        metrics = {**res.metrics, "scenario": args.scenario}
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+            np.savez_compressed(out / "log.npz", **res.log)
+            (out / "result.json").write_text(json.dumps(jsonable(metrics), indent=1) + "\n")
+    else:
+        res = scenarios.run_scenario(
+            args.scenario, plant=args.plant, controller=args.controller, period=args.period,
+            jitter=args.jitter, duration=args.duration, perturb=args.perturb, seed=args.seed,
+            out=out, params=args.params, observer=True if args.observer else None,
+            rich_friction=args.rich_friction,
+        )  # fmt: skip
+        metrics = res.metrics
+    print_metrics(metrics)
+    if args.html or args.plots:
+        _artefacts(type(res)(res.log, metrics), args)
+    return 0 if metrics.get("stable", True) else 1
+
+
+def _artefacts(result: object, args: argparse.Namespace) -> None:
+    """--plots DIR and --html FILE, from the run's log and metrics."""
+    from control.sim.logs import load_log
+
+    log = load_log(result)
+    if args.plots:
+        from control.viz.plots import plot_log
+
+        files = plot_log(log, args.plots)
+        print(f"  plots: {len(files)} files in {args.plots}")
+    if args.html:
+        from control.viz.playback import write_html
+
+        info = write_html(log, args.html)
+        print(f"  playback: {args.html} ({info.describe()})")
+
+
+def print_metrics(metrics: dict[str, Any]) -> None:
+    """Print the scalar metrics of a run, one ``name  value`` line each."""
+    keys = [k for k, v in metrics.items() if isinstance(v, (int, float, str, bool))]
+    width = max(len(k) for k in keys)
+    for k in keys:
+        v = metrics[k]
+        text = f"{v:.4g}" if isinstance(v, float) else str(v)
+        print(f"  {k:<{width}}  {text}")
