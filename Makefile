@@ -4,7 +4,7 @@ VENV   ?= .venv
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed
 
-.PHONY: demo test lint venv urdf clean
+.PHONY: demo test lint venv urdf docs clean
 
 $(STAMP): pyproject.toml setup.py src/control/core/fastpath/_kernels.cpp
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -18,14 +18,22 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(PY) tools/demo.py --out out/demo
 
-## make test: the test suite (lint first, then pytest)
+## make test: ruff, the import-layer contracts, the type checker, then pytest (which also runs
+## `mkdocs build --strict` and every code block of the README and the docs)
 test: $(STAMP)
 	$(PY) -m ruff check .
+	$(VENV)/bin/lint-imports
+	$(PY) -m mypy
 	$(PY) -m pytest
 
 ## make urdf: regenerate the committed URDFs from the xacro sources
 urdf: $(STAMP)
 	$(PY) tools/generate_urdf.py --write-all
+
+## make docs: regenerate the measured tables in docs/results/ and build the site into site/
+docs: $(STAMP)
+	$(PY) tools/update_docs.py
+	$(PY) -m mkdocs build --strict
 
 clean:
 	rm -rf $(VENV) out .pytest_cache build *.egg-info src/*.egg-info

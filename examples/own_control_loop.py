@@ -16,8 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 import youbot_model as ym
-from control.core.adaptive import AdaptiveController
-from youbot_model.perturb import perturbed_model
+from control import AdaptiveController
 
 duration = float(sys.argv[1]) if len(sys.argv) > 1 else 4.0
 period, substeps = 1e-3, 10  # control period [s], plant steps per period
@@ -25,7 +24,7 @@ period, substeps = 1e-3, 10  # control period [s], plant steps per period
 robot = ym.load("fixed", "kuka")
 truth = robot.model  # the plant: true parameters, friction from the URDF
 data = truth.createData()
-believed = perturbed_model(truth, 0.5, seed=1)  # what the controller starts from
+believed = ym.perturbed_model(truth, 0.5, seed=1)  # what the controller starts from
 ctrl = AdaptiveController(truth, init=believed, period=period, bandwidth=150.0)
 
 q_center = ym.pose("candle", truth) + np.radians([0.0, 25.0, -40.0, 20.0, 0.0])

@@ -8,10 +8,10 @@ Run: ``python examples/replay_and_plot.py [OUT]`` (default ``out/example``).  Th
 import sys
 from pathlib import Path
 
-from control.viz import plots
 from control.experiments import scenarios
-from control.viz import playback as viz
 from control.sim.logs import load_log
+from control.viz import playback as viz
+from control.viz import plots
 
 out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path("out/example")
 

@@ -78,7 +78,7 @@ def test_update_is_gamma_phi_r_with_e_modification():
     Y = dy.slotine_li_regressor(model, data, q, dq, dq_d + lam * e, ddq_d + lam * de)
     Y_F = np.hstack([np.diag(dq_d), np.diag(np.tanh(dq_d / ctrl.options.coulomb_width))])
     phi_r = np.concatenate([Y.T @ r, Y_F.T @ r])
-    expected = w0 + 2e-3 * ctrl._gamma * (phi_r - 0.3 * np.linalg.norm(r) * w0)
+    expected = w0 + 2e-3 * ctrl.gamma_vector * (phi_r - 0.3 * np.linalg.norm(r) * w0)
     assert np.allclose(ctrl.weights_vector, expected, rtol=1e-12, atol=1e-15)
 
 
@@ -100,8 +100,9 @@ def test_projection_keeps_weights_in_their_box():
     for _ in range(5):
         ctrl.torque(q, dq, q_d, dq_d, ddq_d, 1e-3)
     w = ctrl.weights_vector
-    assert np.all(w >= ctrl._lo - 1e-15) and np.all(w <= ctrl._hi + 1e-15)
-    assert np.any(np.isclose(w, ctrl._lo) | np.isclose(w, ctrl._hi))
+    lo, hi = ctrl.weight_bounds
+    assert np.all(w >= lo - 1e-15) and np.all(w <= hi + 1e-15)
+    assert np.any(np.isclose(w, lo) | np.isclose(w, hi))
 
 
 def test_perturbed_and_zero_initial_weights():

@@ -112,10 +112,11 @@ def test_nn_acceptance_fails_a_ratio_below_2_and_a_zero_error(monkeypatch, capsy
 
     ratio_row = json.loads((tmp_path / "r.json").read_text())[-1]
     assert ratio_row["ratio"] is None and ratio_row["passed"] is False
-    ns = runpy.run_path(str(TOOLS / "nn_acceptance.py"))
-    assert ns["_ratio"](1.95, 1.0)[:2] == (1.95, False)
-    assert ns["_ratio"](2.5, 1.0)[:2] == (2.5, True)
-    assert ns["_ratio"](1e-3, 0.0)[:2] == (float("inf"), True)
+    from control.experiments.nn_acceptance import error_ratio
+
+    assert error_ratio(1.95, 1.0)[:2] == (1.95, False)
+    assert error_ratio(2.5, 1.0)[:2] == (2.5, True)
+    assert error_ratio(1e-3, 0.0)[:2] == (float("inf"), True)
 
 
 # ------------------------------------------------------------------ the Python API

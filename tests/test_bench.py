@@ -1,11 +1,19 @@
-"""The benchmark (tools/bench.py) runs and reports what it promises; nothing about speed."""
+"""The benchmark (``youbot bench``) runs and reports what it promises; nothing about speed."""
 
 from __future__ import annotations
 
 import json
 import math
 
-from control.experiments.bench import main
+from control.apps import cli
+
+
+def main(argv: list[str]) -> int:
+    """``youbot bench ARGV``'s exit status (argparse's usage errors included)."""
+    try:
+        return cli.main(["bench", *argv])
+    except SystemExit as exc:
+        return int(exc.code or 0)
 
 KEYS = ("control_step_us_median", "control_step_us_p99", "reference_step_us_median", "speedup_vs_reference",
         "regressor_us_median", "sim_realtime_factor", "sim_realtime_factor_mujoco",

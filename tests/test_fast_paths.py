@@ -1,15 +1,19 @@
-"""The fast paths of the control loop (issue 7) compute what the plain ones do."""
+"""The fast paths of the control loop compute what the plain ones do; the kernel contract."""
 
 from __future__ import annotations
+
+import subprocess
+import sys
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import youbot_model as ym
+from control.core import fastpath
 from control.core.adaptive import AdaptiveController
-from control.sim.plants import PinocchioPlant
 from control.experiments.scenarios import frantic_reference
+from control.sim.plants import PinocchioPlant
 from control.sim.simulation import SimConfig, simulate
 from youbot_model import dynamics as dy
 from youbot_model.perturb import perturbed_model
@@ -108,7 +112,7 @@ def test_saturated_step_masks_the_update_of_the_saturated_joints_only():
     Y = dy.slotine_li_regressor(model, data, q, dq, dq_d + lam * (q_d - q), ddq_d + lam * (dq_d - dq))
     Y_F = np.hstack([np.diag(dq_d), np.diag(np.tanh(dq_d / ctrl.options.coulomb_width))])
     grad = np.concatenate([Y.T @ r, Y_F.T @ r])
-    expected = w0 + 1e-3 * ctrl._gamma * (grad - ctrl.options.kappa * np.linalg.norm(r) * w0)
+    expected = w0 + 1e-3 * ctrl.gamma_vector * (grad - ctrl.options.kappa * np.linalg.norm(r) * w0)
     np.testing.assert_allclose(ctrl.weights_vector, expected, rtol=1e-12, atol=1e-15)
     assert np.all(np.abs(ctrl.info.tau) <= model.effortLimit)
 
@@ -120,3 +124,58 @@ def test_crba_of_the_python_bindings_is_full_and_symmetric():
     M = pin.crba(model, data, pin.neutral(model) + 0.3)
     assert np.array_equal(M, M.T) and np.all(np.diag(M) > 0)
     assert AdaptiveController(model)._crba_full
+
+
+# ------------------------------------------------------------------------- the kernel contract
+
+
+def test_the_kernel_contract_is_the_same_on_both_sides():
+    """Every constant the extension exports (flag bits, output layout, mode codes, sizes, joint
+    type codes) equals the Python side's: what control.core.fastpath exposes and its fallbacks
+    for a build without the extension.  Run whenever the extension is built, also with
+    YOUBOT_FASTPATH=0 (the constants are read even when the kernels are not used)."""
+    compiled = fastpath.compiled_constants()
+    if compiled is None:
+        pytest.skip(fastpath.REASON)
+    types = compiled.pop("JOINT_TYPES")
+    assert types == fastpath.JOINT_TYPES == fastpath.FALLBACK_JOINT_TYPES
+    assert set(compiled) == set(fastpath.FALLBACK_CONSTANTS)
+    for name, value in compiled.items():
+        assert getattr(fastpath, name) == value == fastpath.FALLBACK_CONSTANTS[name], name
+        assert name in fastpath.__all__
+
+
+_WITHOUT_EXTENSION = """
+import sys
+sys.modules["control.core.fastpath._ext"] = None  # import fails: a build without the extension
+import numpy as np, youbot_model as ym
+from control.core import fastpath
+from control.core.adaptive import AdaptiveController
+from control.core.guidance import JacobianGuidance
+from control.core.loop import CartesianLoop
+from control.core.trajectories import CartesianSample
+from control.sim.plants import PinocchioPlant
+assert fastpath.ext is None and not fastpath.available() and fastpath.compiled_constants() is None
+assert all(getattr(fastpath, k) == v for k, v in fastpath.FALLBACK_CONSTANTS.items())
+assert fastpath.JOINT_TYPES == fastpath.FALLBACK_JOINT_TYPES
+robot = ym.load()
+loop = CartesianLoop(JacobianGuidance(robot), AdaptiveController(robot.model))
+plant = PinocchioPlant(robot)
+assert not (loop.compiled or plant.compiled)
+q = ym.POSES["capture_start"]
+plant.reset(q)
+T = plant.tool_pose()
+s = CartesianSample(T[:3, 3] + 0.01, T[:3, :3], *np.zeros((4, 3)))
+tau = loop.step(q, np.zeros(5), s, 1e-3)
+plant.step(tau, 1e-3)
+print(np.isfinite(tau).all() and np.isfinite(plant.q).all(), loop.guidance_result.status)
+"""
+
+
+def test_the_python_code_runs_without_the_extension():
+    """With the extension missing, the constants are the documented fallbacks and the loop, the
+    guidance, the controller and the plant run their Python code."""
+    out = subprocess.run([sys.executable, "-c", _WITHOUT_EXTENSION], check=True, capture_output=True,
+                         text=True).stdout.split()  # fmt: skip
+    assert out[0] == "True"
+

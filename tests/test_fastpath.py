@@ -23,9 +23,9 @@ from control.core import fastpath
 from control.core.adaptive import AdaptiveController
 from control.core.guidance import JacobianGuidance, TaskWeights
 from control.core.loop import CartesianLoop
-from control.sim.plants import PinocchioPlant
-from control.experiments.scenarios import CIRCLE_START_DEG
 from control.core.trajectories import CartesianSample
+from control.experiments.scenarios import CIRCLE_START_DEG
+from control.sim.plants import PinocchioPlant
 from youbot_model.exceptions import NonFiniteError, OptionError
 from youbot_model.perturb import perturbed_model
 
@@ -79,7 +79,7 @@ def test_adaptive_kernel_matches_python(base, structure, record):
         else:
             assert a.subnets is None
         np.testing.assert_allclose(fast.weights_vector, slow.weights_vector, rtol=1e-11, atol=1e-13)
-    assert np.abs(fast.weights_vector - fast._w0).max() > 1e-6  # the weights did move
+    assert np.abs(fast.weights_vector - fast.initial_weights).max() > 1e-6  # the weights did move
     assert any(slow.info.saturated) or True
 
 
@@ -93,7 +93,7 @@ def test_adaptive_kernel_saturates_and_freezes_like_python():
     t2 = slow.torque(q, q, big, q, q, 1e-3)
     np.testing.assert_allclose(t1, t2, rtol=1e-12)
     assert fast.info.saturated.all() and np.allclose(np.abs(t1), m.effortLimit)
-    np.testing.assert_array_equal(fast.weights_vector, fast._w0)
+    np.testing.assert_array_equal(fast.weights_vector, fast.initial_weights)
 
 
 def test_adaptive_kernel_refuses_non_finite_state_with_the_culprit():
@@ -302,3 +302,76 @@ def test_cartesian_loop_refuses_bad_input_like_its_parts():
     np.testing.assert_array_equal(loop.controller.weights_vector, w0)  # nothing was updated
     with pytest.raises(OptionError, match="same"):
         CartesianLoop(JacobianGuidance(ym.load(base="planar"), base="freedoms"), loop.controller)
+
+
+def _chain_model(n: int) -> pin.Model:
+    """A serial arm of ``n`` one-degree-of-freedom joints built with Pinocchio's API: revolute
+    about z, y, x in turn, a prismatic joint (4th) and an unaligned revolute one (6th) among
+    them, light links, the frame ``"tool"`` at the end, limits ±2.5 [rad, m]."""
+    rng = np.random.default_rng(n)
+    m = pin.Model()
+    parent = 0
+    for i in range(n):
+        if i == 3:
+            jm = pin.JointModelPX()
+        elif i == 5:
+            jm = pin.JointModelRevoluteUnaligned(np.array([0.6, 0.0, 0.8]))
+        else:
+            jm = (pin.JointModelRZ(), pin.JointModelRY(), pin.JointModelRX())[i % 3]
+        parent = m.addJoint(parent, jm, pin.SE3(np.eye(3), np.array([0.0, 0.02, 0.1])), f"joint_{i + 1}")
+        mass = 1.0 / (1 + i)
+        inertia = np.diag(rng.uniform(1.0, 2.0, 3)) * mass * 1e-3
+        body = pin.Inertia(mass, np.array([0.0, 0.0, 0.05]), inertia)
+        m.appendBodyToJoint(parent, body, pin.SE3.Identity())
+    tool = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.08]))
+    m.addFrame(pin.Frame("tool", parent, tool, pin.FrameType.OP_FRAME))
+    m.lowerPositionLimit, m.upperPositionLimit = np.full(n, -2.5), np.full(n, 2.5)
+    m.effortLimit, m.velocityLimit = np.full(n, 200.0), np.full(n, 3.0)
+    m.damping, m.friction = np.full(n, 0.02), np.full(n, 0.05)
+    return m
+
+
+def test_no_joint_count_limit_in_the_kernel_contract():
+    """Which joints the guidance limited is a column of its output, not a bit of the flags: the
+    kernels (and the Cartesian loop below) have no cap on the number of joints."""
+    assert fastpath.X_LIMITED < fastpath.X_COLS and fastpath.INFO_RESIDUAL < fastpath.INFO_SIZE
+    assert fastpath.G_REDIRECT < 1 << fastpath.STEP_CONTROLLER_SHIFT  # the flags do not overlap
+    assert fastpath.STEP_GUIDANCE_MASK == (1 << fastpath.STEP_CONTROLLER_SHIFT) - 1
+
+
+@pytest.mark.parametrize("n", [9, 17])
+def test_cartesian_loop_on_more_than_eight_joints_matches_python(n):
+    """A synthetic chain of 9 and 17 joints (beyond the 8 and 15 joints that bit-packed masks
+    would allow): the compiled loop, the compiled guidance alone and the Python composition agree,
+    also when joints past the eighth are clamped at their limits."""
+    m = _chain_model(n)
+    m.upperPositionLimit[-3:] = 0.3  # the last joints start near their upper limits
+    init = perturbed_model(m, 0.3, seed=4)
+    loop = CartesianLoop(JacobianGuidance(m, "tool"), AdaptiveController(m, init=init))
+    g_fast = JacobianGuidance(m, "tool")
+    g_py = JacobianGuidance(m, "tool", fast=False)
+    c_py = AdaptiveController(m, init=init, fast=False)
+    assert loop.compiled and g_fast.compiled and not g_py.compiled
+    rng = np.random.default_rng(23)
+    q0 = np.where(np.arange(n) >= n - 3, 0.28, rng.uniform(-0.5, 0.5, n))
+    beyond_eight = 0
+    for _ in range(40):
+        q = q0 + rng.normal(0, 0.02, n)
+        dq = rng.normal(0, 0.3, n)
+        d = m.createData()
+        pin.framesForwardKinematics(m, d, q)
+        T = d.oMf[m.getFrameId("tool")]
+        R = T.rotation @ pin.exp3(rng.normal(0, 0.05, 3))
+        s = CartesianSample(T.translation + rng.normal(0, 0.02, 3), R, rng.normal(0, 0.3, 3),
+                            rng.normal(0, 0.3, 3), rng.normal(0, 1.0, 3), rng.normal(0, 1.0, 3))  # fmt: skip
+        tau = loop.step(q, dq, s, 1e-3)
+        res = g_py.update(q, dq, s)
+        _same_result(g_fast.update(q, dq, s), res)
+        tau_py = c_py.torque(q, dq, q + res.e_q, res.dq_d, res.ddq_d, 1e-3)
+        np.testing.assert_allclose(tau, tau_py, rtol=1e-9, atol=1e-10)
+        _same_result(loop.guidance_result, res)
+        for x, y in zip(loop.controller.info[:5], c_py.info[:5], strict=True):
+            np.testing.assert_allclose(x, y, rtol=1e-9, atol=1e-10)
+        beyond_eight += any(int(name.split("_")[1]) > 8 for name in res.limited)
+    np.testing.assert_allclose(loop.controller.weights_vector, c_py.weights_vector, rtol=1e-9, atol=1e-12)
+    assert beyond_eight > 10  # joints past the eighth were limited (the X_LIMITED column)

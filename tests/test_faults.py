@@ -3,8 +3,8 @@ the sampled-loop norms agree with the continuous analysis, the a-priori criterio
 primary matrix's bandwidth from the delayed loop's margin, a short primary matrix run fresh here
 (7 s, its bounds recomputed by the tool for that duration) keeps every row within its bound with
 no non-finite or over-limit torque and counts the injected events exactly, the noise bound is
-not below the decoupled one computed here from the one-mode loop, and the README's section and
-docs/faults.md are what the tool renders from the committed docs/faults.json."""
+not below the decoupled one computed here from the one-mode loop, and the summary and
+docs/results/faults.md are what ``youbot faults`` renders from the committed docs/results/faults.json."""
 
 from __future__ import annotations
 
@@ -17,15 +17,28 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
-from control.experiments import faults as F
+from control.apps.cli import main as youbot
 from control.core.baselines import GravityCompensation
-from control.core.gains import sampled_error_matrix
+from control.core.gains import design_gains, sampled_error_matrix
+from control.core.trajectories import JointSample
+from control.experiments import faults as F
+from control.experiments import scenarios
 from control.sim.plants import PinocchioPlant
 from control.sim.simulation import SimConfig, simulate
-from control.core.trajectories import JointSample
+from youbot_model.conventions import TOOL_FRAME
+from youbot_model.dynamics import symmetrised
+from youbot_model.exceptions import OptionError
 
 ROOT = Path(__file__).resolve().parents[1]
 T = F.PERIOD
+
+
+def _faults(argv):
+    """The exit status of ``youbot faults ARGV`` (a usage error's too: argparse exits)."""
+    try:
+        return youbot(["faults", *argv])
+    except SystemExit as exc:
+        return int(exc.code or 0)
 
 
 class Still:
@@ -87,7 +100,7 @@ def test_actuator_delay_applies_the_previous_command(robot):
 
 
 def test_first_sample_cannot_be_lost(robot):
-    with pytest.raises(F.OptionError, match="first sample"):
+    with pytest.raises(OptionError, match="first sample"):
         _run(robot, sensor=F.DropEvery(1))
 
 
@@ -136,7 +149,7 @@ def test_short_primary_rows_pass_their_fresh_bounds(matrix):
     """The primary rows noise, drop, nan, limit and push, run here: each within the bound the tool
     derived for this run, its outcome the expected one, no non-finite torque, no torque or
     position over its limit, no torque clipped (the headroom) — the pass the README claims for the
-    committed 10 s matrix, reproduced, not read back from docs/faults.json."""
+    committed 10 s matrix, reproduced, not read back from docs/results/faults.json."""
     e_ref = matrix["none"]["max_joint_error_rad"]
     assert matrix["none"]["duration_s"] == pytest.approx(SHORT) and matrix["none"]["passed"]
     for name in ("noise", "drop", "nan", "limit", "push"):
@@ -181,15 +194,14 @@ def test_push_bound_is_the_static_deflection(matrix, robot):
     """The push's extra bound, recomputed here: ‖g‖₁ · max ‖M⁻¹ Jᵀ F‖∞ over the push window."""
     r = matrix["push"]
     model, data = robot.model, robot.model.createData()
-    ref = F.scenarios.moderate_reference(model)
+    ref = scenarios.moderate_reference(model)
     F_w = np.array([0.0, 3.0, -4.0, 0.0, 0.0, 0.0])
-    fid = model.getFrameId("gripper_tip")
+    fid = model.getFrameId(TOOL_FRAME)
     worst = 0.0
     for t in np.arange(5.0, 5.3, 2 * T):
         q = ref.sample(float(t)).q
         J = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        M = pin.crba(model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
+        M = symmetrised(pin.crba(model, data, q))
         worst = max(worst, float(np.abs(np.linalg.solve(M, J.T @ F_w)).max()))
     w = r["bandwidth"]
     L = F.sampled_loop(w, w, T)
@@ -203,27 +215,49 @@ def test_delay_bandwidth_is_the_largest_with_margin_two():
     w = F.delay_bandwidth(T, s_range)
     assert F.delayed_margin(w, T, s_range) >= 2.0 > F.delayed_margin(w + 5.0, T, s_range)
     assert F.delayed_margin(w, T, (1.0, 1.0)) == pytest.approx(
-        F.design_gains(w, 1.0, T, delay_steps=1).gain_margin, rel=1e-12)
-    assert F.design_gains(150.0, 1.0, T, delay_steps=1).gain_margin < 1.2  # the stress matrix's ω
+        design_gains(w, 1.0, T, delay_steps=1).gain_margin, rel=1e-12)
+    assert design_gains(150.0, 1.0, T, delay_steps=1).gain_margin < 1.2  # the stress matrix's ω
 
 
 @pytest.fixture(scope="module")
 def doc():
-    return json.loads((ROOT / "docs" / "faults.json").read_text())
+    return json.loads((ROOT / "docs" / "results" / "faults.json").read_text())
 
 
 def _matrix_of(doc, name):
     return next(m for m in doc["matrices"] if m["name"] == name)
 
 
-def test_readme_table_is_the_tools_rendering_of_docs(doc):
-    assert F.readme_section(ROOT / "README.md") == F.render_readme(doc)
-    assert (ROOT / "docs" / "faults.md").read_text() == F.render_markdown(doc)
+def test_docs_table_is_the_tools_rendering_of_docs(doc):
+    """docs/results/faults.md is render_markdown of the committed faults.json and the fault-matrix
+    docs/results/faults_summary.md (included by docs/safety.md) its render_summary, the short form: the primary matrix's whole table
+    and notes, and one line per other matrix with its totals, its failed faults and the link to
+    the full tables."""
+    assert (ROOT / "docs" / "results" / "faults.md").read_text() == F.render_markdown(doc)
     assert [m["name"] for m in doc["matrices"]] == ["primary", "stress"]
     for m in doc["matrices"]:
         assert {(r["fault"], r["plant"]) for r in m["runs"]} == {(f, p) for f in F.FAULTS for p in F.PLANTS}
         assert sum(r["non_finite_torques"] + r["torque_limit_violations"] for r in m["runs"]) == 0
-    assert "tools/faults.py" in (ROOT / "README.md").read_text().split("## Tools", 1)[1]
+    summary = F.render_summary(doc, link="results/faults.md")
+    primary, stress = _matrix_of(doc, "primary"), _matrix_of(doc, "stress")
+    assert summary.startswith(f"**{primary['title']}**\n\nTask: {primary['reference']}; ")
+    assert F.render_table(primary["runs"], reasons=False) in summary  # every primary row, its totals
+    assert "Faults and bounds" not in summary  # the bounds' reasons are in the full tables only
+    assert "Two bound derivations were corrected" in summary
+    lines = [line for line in summary.splitlines() if line.startswith(f"**{stress['title']}**")]
+    assert len(lines) == 1 and "([results/faults.md](results/faults.md)" in lines[0]
+    n_fail = sum(not r["passed"] for r in stress["runs"])
+    assert f"{len(stress['runs'])} runs, {n_fail} failed;" in lines[0] and "criterion not met" in lines[0]
+    failed = [f for f in F.FAULTS if any(r["fault"] == f and not r["passed"] for r in stress["runs"])]
+    named = lines[0].split(" Failed: ", 1)[1]  # each failed fault with the a-priori figure that predicted it
+    assert failed and all(f"`{f}` (" in named for f in failed)
+    assert F.render_summary(doc).count("([docs/faults.md](docs/faults.md)") == 1  # the default link
+    # `youbot docs` writes the summary into docs/results/, and the safety page includes that file
+    assert (ROOT / "docs" / "results" / "faults_summary.md").read_text() == summary
+    page = (ROOT / "docs" / "safety.md").read_text()
+    assert '\n--8<-- "docs/results/faults_summary.md"\n' in page
+    commands = (ROOT / "README.md").read_text().split("## Commands", 1)[1]
+    assert "`faults.py`" in commands and "`faults --out DIR`" in commands
 
 
 def test_primary_criterion_is_met_and_recomputed(doc):
@@ -246,7 +280,7 @@ def test_primary_criterion_is_met_and_recomputed(doc):
 
 
 def test_committed_rows_follow_from_their_numbers(doc):
-    """docs/faults.json's verdicts are what its own numbers say (the rendering's input is not
+    """docs/results/faults.json's verdicts are what its own numbers say (the rendering's input is not
     self-contradictory): a row passes only if its measure is within its bound, its outcome is the
     expected one and it has no violation, and the exit status --from-json gives is its verdict.
     Whether the rows pass is checked on fresh runs (test_short_primary_rows_pass_their_fresh_bounds)."""
@@ -261,7 +295,7 @@ def test_committed_rows_follow_from_their_numbers(doc):
                 assert r["failures"], r
     primary = _matrix_of(doc, "primary")
     verdict = primary["criterion"]["passed"] and all(r["passed"] for r in primary["runs"])
-    assert F.main(["--from-json", str(ROOT / "docs" / "faults.json")]) == (0 if verdict else 1)
+    assert _faults(["--from-json", str(ROOT / "docs" / "results" / "faults.json")]) == (0 if verdict else 1)
 
 
 def _one_mode(lam, k, period, sigma_q, sigma_dq):
@@ -289,7 +323,7 @@ def test_noise_propagation_reduces_to_one_mode_with_a_correct_model(robot):
     the position-error ℓ1 gain on every joint are the one-mode values computed here (and σ_e =
     ‖g‖₂·√((λk σ_q)² + ((λ+k) σ_q̇)²), the closed form the tool's first derivation used)."""
     model = robot.model
-    Q = F.scenarios.moderate_reference(model).sample_many(np.arange(0.0, 1.0, T)).q
+    Q = scenarios.moderate_reference(model).sample_many(np.arange(0.0, 1.0, T)).q
     sq, sdq, w = 2e-5, 1e-2, 65.0
     sig, l1, rho = F.noise_propagation(model, model, Q, w, w, T, sq, sdq, every=100)
     g, sigma1, l1_one = _one_mode(w, w, T, sq, sdq)
@@ -312,7 +346,7 @@ def test_noise_bound_is_not_below_the_decoupled_one(matrix):
     _, sigma1, l1_one = _one_mode(w, w, T, tick, math.sqrt(2) * tick / T)
     decoupled = r["e_ref"] + F.SIGMAS * sigma1 + l1_one * tick / 2
     assert r["bound"] >= decoupled, (r["bound"], decoupled)
-    assert r["bound"] < decoupled * 1.5  # the coupling adds little (docs/faults.md: 7.9e-5 → 8.5e-5 rad)
+    assert r["bound"] < decoupled * 1.5  # the coupling adds little (docs/results/faults.md: 7.9e-5 → 8.5e-5)
     assert "coupled sampled loop" in r["reason"] and "not bounded" in r["reason"]
 
 
@@ -336,20 +370,20 @@ def test_friction_bound_is_the_corrected_derivation(doc):
     (["--seed", "1.5"], "--seed: expected an integer >= 0"),
 ])  # fmt: skip
 def test_tool_user_errors(argv, text, capsys):
-    assert F.main(argv) == 2
+    assert _faults(argv) == 2
     err = capsys.readouterr().err
     assert text in err and err.count("\n") == 1
 
 
 def test_api_refuses_a_negative_seed():
-    with pytest.raises(F.OptionError, match="seed: expected an integer >= 0, got -5"):
+    with pytest.raises(OptionError, match="seed: expected an integer >= 0, got -5"):
         F.run_fault("none", "pinocchio", seed=-5, bandwidth=50.0)
-    with pytest.raises(F.OptionError, match="seed"):
+    with pytest.raises(OptionError, match="seed"):
         F.a_priori(F.MATRICES["primary"], seed=-1)
 
 
 def _committed():
-    return json.loads((ROOT / "docs" / "faults.json").read_text())
+    return json.loads((ROOT / "docs" / "results" / "faults.json").read_text())
 
 
 def _broken(name):
@@ -380,9 +414,9 @@ def test_from_json_refuses_a_malformed_file_in_one_line(tmp_path, capsys, conten
         content = json.dumps(doc)
     path = tmp_path / "faults.json"
     path.write_text(content)
-    assert F.main(["--from-json", str(path)]) == 2
+    assert _faults(["--from-json", str(path)]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith(f"faults: error: {path}: ") and says in err, err
+    assert err.count("\n") == 1 and err.startswith(f"youbot faults: error: {path}: ") and says in err, err
 
 
 @pytest.mark.parametrize("keep", [[], ["stress"]])
@@ -393,7 +427,7 @@ def test_from_json_without_a_checked_matrix_fails(tmp_path, capsys, keep):
     doc["matrices"] = [m for m in doc["matrices"] if m["name"] in keep]
     path = tmp_path / "faults.json"
     path.write_text(json.dumps(doc))
-    assert F.main(["--from-json", str(path)]) == 1
+    assert _faults(["--from-json", str(path)]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "nothing checked" in err and str(path) in err, err
 
@@ -405,5 +439,5 @@ def test_tool_script_seed_error_has_no_traceback():
     p = subprocess.run([sys.executable, str(ROOT / "tools" / "faults.py"), "--seed", "-5"],
                        capture_output=True, text=True, timeout=120)  # fmt: skip
     assert p.returncode == 2 and "Traceback" not in p.stderr
-    want = "faults: error: argument --seed: expected an integer >= 0, got '-5'"
+    want = "youbot faults: error: argument --seed: expected an integer >= 0, got '-5'"
     assert p.stderr.strip().splitlines() == [want]

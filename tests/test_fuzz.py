@@ -456,7 +456,7 @@ _ROBOT = ym.load()
 _GUIDES = {(fast, limits): JacobianGuidance(_ROBOT, limits=limits, fast=fast)
            for fast in (True, False) for limits in ("clamp", "redirect", "off")}  # fmt: skip
 _REF = _GUIDES[False, "off"]  # the unclamped Python solution
-_BAND_LO, _BAND_HI = np.array(_REF._lo), np.array(_REF._hi)  # limits less the margin [rad]
+_BAND_LO, _BAND_HI = _REF.limit_band  # limits less the margin [rad]
 _H = _REF.limit_horizon  # [s]
 _LAMBDA_MAX = Damping().lambda_max
 _EPS = Damping().epsilon

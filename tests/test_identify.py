@@ -1,4 +1,4 @@
-"""youbot_model.identify and tools/identify.py: base parameters, friction, the physically
+"""youbot_model.identify and ``youbot identify``: base parameters, friction, the physically
 consistent fit, write-back, and the acceptance experiment of the identification deliverable.
 
 The data are inverse dynamics of a "true" robot (every body's mass, lever and inertia and every
@@ -10,7 +10,6 @@ the held-out run.
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import json
 import subprocess
 import sys
@@ -22,6 +21,7 @@ import pytest
 import yaml
 
 import youbot_model as ym
+from control.apps.cli import main
 from control.experiments.scenarios import frantic_reference
 from youbot_model import dynamics
 from youbot_model import identify as idf
@@ -172,7 +172,7 @@ def test_rejection_of_a_physically_invalid_result(model, base, tmp_path, capsys)
     # identify(physical=True) refuses it: through the tool, exit status 2 and one line naming the body
     path = tmp_path / "impossible.npz"
     np.savez(path, **log)
-    assert _tool().main([str(path), "--physical", "--out", str(tmp_path / "x.yaml")]) == 2
+    assert _identify([str(path), "--physical", "--out", str(tmp_path / "x.yaml")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "'arm_link_2'" in err and "not physically consistent" in err
     assert not (tmp_path / "x.yaml").exists()
@@ -225,7 +225,7 @@ def test_write_params_reloads_exactly_the_identified_robot(result, tmp_path):
     assert mine["gripper"] == kuka["gripper"] and mine["identification"]["gripper_mass_scale"] == 1.0
     assert np.allclose(result.known[40:], idf.gripper_parameters("kuka")[40:])
     assert not np.any(result.known[:40])
-    link5 = idf._link_params(mine["links"]["arm_link_5"])
+    link5 = idf.link_parameters(mine["links"]["arm_link_5"])
     assert np.allclose(link5, result.physical[40:] - result.known[40:], rtol=1e-9, atol=1e-15)
     # the kinematics are unchanged, so every other variant loads the identified arm too
     yaw = ym.load("yaw", params=path).model
@@ -331,7 +331,7 @@ def test_non_uniform_sampling_is_resampled(model):
 def test_friction_regressor_layout_is_the_dynamics_one(logs, model):
     settings = idf.FilterSettings(None, 4, 0.0, 7, 2e-3)
     s = idf.prepare({k: logs["train"][k][:500] for k in ("t", "q", "dq", "tau")}, settings)
-    Y, F = idf._regressors(model, s, 7, 2e-3, filtered=False)
+    Y, F = idf.regressors(model, s, 7, 2e-3, filtered=False)
     data = model.createData()
     rows = range(0, 500, 7)
     assert np.array_equal(F, np.vstack([dynamics.friction_regressor(s.dq[k], 2e-3) for k in rows]))
@@ -397,11 +397,9 @@ def test_bad_files_and_options(tmp_path, logs, model, base, result):
 # ----------------------------------------------------------------------------------- tool
 
 
-def _tool():
-    spec = importlib.util.spec_from_file_location("identify_tool", ROOT / "tools" / "identify.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def _identify(argv: list[str]) -> int:
+    """``youbot identify ARGV`` in this process; its exit status."""
+    return main(["identify", *argv])
 
 
 def test_tool_identifies_validates_and_writes(logs, tmp_path, capsys):
@@ -409,8 +407,8 @@ def test_tool_identifies_validates_and_writes(logs, tmp_path, capsys):
     np.savez(train, **logs["train"])
     np.savez(hold, **logs["holdout"])
     out, report = tmp_path / "robot.yaml", tmp_path / "r.json"
-    code = _tool().main([str(train), "--holdout", str(hold), "--out", str(out), "--json", str(report),
-                         "--states", "8"])  # fmt: skip
+    code = _identify([str(train), "--holdout", str(hold), "--out", str(out), "--json", str(report),
+                      "--states", "8"])  # fmt: skip
     text = capsys.readouterr().out
     assert code == 0, text
     assert "base parameters (29) by weighted least squares" in text and "std. error" in text
@@ -428,11 +426,10 @@ def test_tool_user_errors_exit_2_with_one_line(tmp_path, logs, capsys, model):
                          capture_output=True, text=True)  # fmt: skip
     assert run.returncode == 2 and "Traceback" not in run.stderr
     assert run.stderr.count("\n") == 1 and "no such log file" in run.stderr
-    tool = _tool()
     with pytest.raises(SystemExit) as exit_:  # argparse: one usage line, status 2
-        tool.main([str(tmp_path / "x.npz"), "--cutoff", "fast"])
+        _identify([str(tmp_path / "x.npz"), "--cutoff", "fast"])
     assert exit_.value.code == 2
     capsys.readouterr()
-    assert tool.main([]) == 2
+    assert _identify([]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "missing LOG" in err

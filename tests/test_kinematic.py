@@ -1,4 +1,4 @@
-"""Kinematic simulation (control.experiments.kinematic): the thesis' kinematic demo, object capture, 6-D tracking.
+"""Kinematic simulation (control.experiments.kinematic): the kinematic demo, object capture, 6-D tracking.
 
 Shorter runs than the acceptance numbers in the docs (3 revolutions instead of 25); the logged
 poses are checked against Pinocchio's forward kinematics of the logged joint positions, so the
@@ -13,6 +13,7 @@ import pytest
 
 import youbot_model as ym
 from control.core.guidance import JacobianGuidance
+from control.core.trajectories import Circle, ObjectCapture
 from control.experiments.kinematic import (
     SwayingPose,
     freedoms_pose_tracking,
@@ -21,7 +22,6 @@ from control.experiments.kinematic import (
     simulate_kinematic,
     solve_pose,
 )
-from control.core.trajectories import Circle, ObjectCapture
 from youbot_model import screws as sc
 from youbot_model.exceptions import OptionError
 

@@ -239,6 +239,15 @@ def test_forward_dynamics_matches_aba(name):
     assert_all_close(errors, TOL, "q̈ vs aba")
 
 
+@pytest.mark.parametrize("name", ROBOTS)
+def test_dynamics_matrices_are_the_three_terms_of_one_pass(name):
+    """dynamics_matrices: M, C, G of mass_matrix, coriolis_matrix and gravity, in one pass."""
+    c, r = case(name), results(name)
+    for k in range(0, N_STATES, 20):
+        M, C, G = lg.dynamics_matrices(c.pm, c.q[k], c.dq[k])
+        assert err(M, r.M[k]) == 0.0 and err(C, r.C[k]) == 0.0 and err(G, r.G[k]) == 0.0
+
+
 @pytest.mark.parametrize("name", ["fixed-kuka", "planar-thesis", "panda"])
 def test_results_do_not_depend_on_the_reference_configuration(name):
     """θ = q − q_ref: a PoE model extracted at another q_ref gives the same dynamics."""
@@ -344,6 +353,8 @@ def _calls(pm: PoEModel, n: int):
         "forward_dynamics q": lambda x: lg.forward_dynamics(pm, x, z, z),
         "forward_dynamics dq": lambda x: lg.forward_dynamics(pm, z, x, z),
         "forward_dynamics tau": lambda x: lg.forward_dynamics(pm, z, z, x),
+        "dynamics_matrices q": lambda x: lg.dynamics_matrices(pm, x, z),
+        "dynamics_matrices dq": lambda x: lg.dynamics_matrices(pm, z, x),
     }
 
 

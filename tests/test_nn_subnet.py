@@ -213,8 +213,9 @@ def test_weights_stay_bounded_over_a_long_noise_free_run():
     late, later = (t >= 40) & (t < 50), t >= 50
     assert abs(nw[later].mean() / nw[late].mean() - 1) < 0.05
     assert abs(nv[later].mean() / nv[late].mean() - 1) < 0.05
-    assert np.isfinite(ctrl.weights_vector).all() and np.all(ctrl.weights_vector <= ctrl._hi)
-    assert np.all(ctrl.weights_vector >= ctrl._lo)
+    lo, hi = ctrl.weight_bounds
+    assert np.isfinite(ctrl.weights_vector).all() and np.all(ctrl.weights_vector <= hi)
+    assert np.all(ctrl.weights_vector >= lo)
     e = np.abs(res.log["e"][res.log["t"] >= 50.0]).max()
     assert e < 3e-3
 

@@ -16,8 +16,10 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
+from control.core import fastpath
 from control.sim import plants
 from control.sim.plants import MuJoCoPlant, PinocchioPlant, make_plant
+from control.sim.plants.friction import STRIBECK_STATIC_RATIO, STRIBECK_VELOCITY, FrictionLaw
 from youbot_model.exceptions import (
     DescriptionError,
     NonFiniteError,
@@ -255,19 +257,95 @@ def test_plants_agree_with_each_other_when_friction_free():
     assert np.abs(runs[0] - q_ref).max() < 2e-7
 
 
-def test_scalar_and_vector_implementations_agree():
-    """The fast joint-by-joint path and the numpy path are the same scheme."""
+@pytest.mark.skipif(not fastpath.available(), reason=fastpath.REASON or "no kernels")
+def test_python_reference_and_compiled_kernel_agree():
+    """The plant's two implementations, the Python reference and the compiled kernel, are the same
+    scheme (the kernel takes no external wrench: an external torque here)."""
     q0 = _q0()
     runs = []
-    for scalar in (True, False):
-        p = PinocchioPlant(_robot(), max_substep=5e-4)
-        p._scalar = scalar
+    for fast in (True, False):
+        p = PinocchioPlant(_robot(), max_substep=5e-4, fast=fast)
+        assert p.compiled == fast
         p.reset(q0, np.array([0.3, -0.3, 0.02, -0.5, 0.01]))
-        p.set_external_wrench(ym.TOOL_FRAME, [1.0, -2.0, 0.5, 0.0, 0.1, 0.0])
         p.set_external_torque([0.1, 0.0, -0.1, 0.0, 0.05])
         _run(p, lambda p: _gravity(p.q) + 0.6 * np.sin(40 * p.t + np.arange(5)), 0.3)
         runs.append(np.concatenate([p.q, p.dq]))
     np.testing.assert_allclose(runs[0], runs[1], rtol=0, atol=1e-12)
+
+
+def _friction_model(mode: str) -> pin.Model:
+    """The youBot arm with the friction of ``mode``: the URDF's (``"coulomb"``, ``"stribeck"``),
+    viscous only, or none."""
+    model = _robot().model.copy()
+    if mode in ("viscous", "none"):
+        model.friction = np.zeros(model.nv)
+    if mode == "none":
+        model.damping = np.zeros(model.nv)
+    return model
+
+
+FRICTION_MODES = ("coulomb", "stribeck", "viscous", "none")
+
+
+def _sech2(x):
+    """sech² x = 4 e^(−2|x|) / (1 + e^(−2|x|))², without overflow."""
+    e = np.exp(-2.0 * np.abs(x))
+    return 4.0 * e / (1.0 + e) ** 2
+
+
+@pytest.mark.parametrize("mode", FRICTION_MODES)
+def test_friction_torque_is_the_friction_law(mode):
+    """The plant's friction torque is FrictionLaw.torque, the closed forms of the module docstring
+    of control.sim.plants.friction; its implicit terms are F and h ∂F/∂q̇ at the linearisation point."""
+    model = _friction_model(mode)
+    law_name = "stribeck" if mode == "stribeck" else "coulomb"
+    p = PinocchioPlant(model, friction=law_name)
+    law = p.friction
+    assert isinstance(law, FrictionLaw) and law.law == law_name
+    d, f, w = model.damping, model.friction, p.coulomb_width
+    v = np.array([0.3, -2e-3, 4e-4, -0.05, 1.0])
+    g = f
+    if mode == "stribeck":
+        g = f + (STRIBECK_STATIC_RATIO - 1.0) * f * np.exp(-((v / STRIBECK_VELOCITY) ** 2))
+    F = d * v + g * np.tanh(v / w)
+    np.testing.assert_allclose(p.friction_torque(v), F, rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(law.torque(v), F, rtol=1e-14, atol=1e-15)
+    h = 1e-3
+    arm, F0 = law.implicit_terms(v, v, law.level(v), h)
+    np.testing.assert_allclose(F0, F, rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(arm, h * (d + g / w * _sech2(v / w)), rtol=1e-12, atol=1e-18)
+    vk = v + np.array([1e-4, -1e-3, 2e-4, 0.0, -0.5])
+    arm_k, F_k = law.implicit_terms(v, vk, law.level(v), h)  # F(v_k) + D_k (v − v_k), the level fixed
+    D_k = d + g / w * _sech2(vk / w)
+    np.testing.assert_allclose(F_k, d * vk + g * np.tanh(vk / w) + D_k * (v - vk), rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(arm_k, h * D_k, rtol=1e-12, atol=1e-18)
+
+
+@pytest.mark.skipif(not fastpath.available(), reason=fastpath.REASON or "no kernels")
+@pytest.mark.parametrize("mode", FRICTION_MODES)
+def test_friction_law_of_the_python_reference_is_the_compiled_kernels(mode):
+    """Every friction mode of the kernel (control.core.fastpath: PlantKernel) against the Python
+    reference, which uses FrictionLaw: velocities that cross zero and stick (the Newton path at
+    the kink of tanh), substeps of a 2.5 ms period, a friction scale change."""
+    model = _friction_model(mode)
+    law_name = "stribeck" if mode == "stribeck" else "coulomb"
+    plants = [PinocchioPlant(model, fast=fast, friction=law_name) for fast in (True, False)]
+    assert [p.compiled for p in plants] == [True, False]
+    rng = np.random.default_rng(21)
+    q0 = _q0()
+    for p in plants:
+        p.reset(q0, np.array([0.05, -0.02, 0.3, -0.01, 0.002]))
+    g = _gravity(q0)
+    for k in range(400):
+        tau = g + rng.normal(0, 0.4, 5) * (k % 40 < 20)
+        if k == 200:
+            for p in plants:
+                p.friction_scale = 1.7
+        for p in plants:
+            p.step(tau, 2.5e-3 if k % 3 == 0 else 1e-3)
+    fast, slow = plants
+    np.testing.assert_allclose(fast.q, slow.q, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(fast.dq, slow.dq, rtol=0, atol=1e-7)
 
 
 def test_substeps_option_fixes_the_number_of_substeps():

@@ -39,7 +39,7 @@ def robot(name: str) -> pin.RobotWrapper:
 def setup(name: str):
     """(model, PoEModel, tool frame id, states q (N, n), velocities dq (N, n))."""
     model = robot(name).model
-    tool = TOOLS.get(name, "gripper_tip")
+    tool = TOOLS.get(name, ym.TOOL_FRAME)
     pm = poe.extract(model, tool)
     rng = np.random.default_rng(ROBOTS.index(name))
     lo, hi = limits(model)
@@ -50,8 +50,8 @@ def setup(name: str):
 
 def limits(model: pin.Model) -> tuple[np.ndarray, np.ndarray]:
     """Joint limits with infinite (or huge) ones clipped to ±π rad / ±1 m."""
-    pm_types = poe._joint_types(model)
-    clip = np.array([np.pi if t == "revolute" else 1.0 for t in pm_types])
+    revolute = [model.joints[i].shortname() in poe.REVOLUTE_JOINTS for i in range(1, model.njoints)]
+    clip = np.where(revolute, np.pi, 1.0)
     return np.maximum(model.lowerPositionLimit, -clip), np.minimum(model.upperPositionLimit, clip)
 
 
@@ -140,6 +140,22 @@ def test_jacobian_dot_matches_pinocchio(name):
     assert err < TOL
 
 
+@pytest.mark.parametrize("name", ROBOTS)
+def test_tool_kinematics_is_fk_jacobian_and_jdot_dq_in_one_pass(name):
+    _, _, pm, _, qs = states(name)
+    err = 0.0
+    for q, dq in qs:
+        g, J, Jdq = poe.tool_kinematics(pm, q, dq)
+        err = max(err, np.abs(g - poe.fk(pm, q)).max(), np.abs(J - poe.world_jacobian(pm, q)).max(),
+                  np.abs(Jdq - poe.world_jacobian_dot(pm, q, dq) @ dq).max())  # fmt: skip
+    assert err == 0.0  # the same operations
+    q0 = setup(name)[3][0]
+    with pytest.raises(ShapeError):
+        poe.tool_kinematics(pm, q0, np.zeros(pm.n + 1))
+    with pytest.raises(NonFiniteError):
+        poe.tool_kinematics(pm, q0, np.full(pm.n, np.nan))
+
+
 # ---------------------------------------------------------------- against finite differences
 
 
@@ -220,14 +236,14 @@ def test_base_frame_on_planar_youbot():
     lo, hi = limits(model)
     rng = np.random.default_rng(11)
     q_ref = rng.uniform(lo, hi)
-    pm = poe.extract(model, "gripper_tip", q_ref=q_ref, base_frame="base_link")
+    pm = poe.extract(model, ym.TOOL_FRAME, q_ref=q_ref, base_frame="base_link")
     assert pm.base_frame == "base_link"
     pin_kinematics(model, data, q_ref)
     g_ws = data.oMf[model.getFrameId("base_link")].homogeneous
     g_sw = screws.inverse_se3(g_ws)
     assert np.abs(pm.gravity - g_sw[:3, :3] @ model.gravity.linear).max() < 1e-15
     assert np.abs(pm.gravity - [0.0, 0.0, -9.81]).max() < 1e-14  # the base only yaws
-    fid = model.getFrameId("gripper_tip")
+    fid = model.getFrameId(ym.TOOL_FRAME)
     for q in rng.uniform(lo, hi, size=(N_STATES, model.nq)):
         pin_kinematics(model, data, q)
         assert np.abs(poe.fk(pm, q) - g_sw @ data.oMf[fid].homogeneous).max() < TOL
@@ -266,7 +282,7 @@ def test_extracted_contents_youbot():
     assert pm.n == 8 and pm.n_tool == 8
     assert pm.joint_types == ("prismatic",) * 2 + ("revolute",) * 6
     assert pm.joint_names == tuple(model.names[1:])
-    assert pm.base_frame == "universe" and pm.tool_frame == "gripper_tip"
+    assert pm.base_frame == "universe" and pm.tool_frame == ym.TOOL_FRAME
     assert np.array_equal(pm.q_ref, pin.neutral(model))
     assert np.array_equal(pm.damping, model.damping)
     assert np.array_equal(pm.friction, model.friction)
@@ -316,7 +332,7 @@ def test_unknown_frames():
     model = robot("youbot-fixed-kuka").model
     with pytest.raises(UnknownNameError) as exc:
         poe.extract(model, "no_such_frame")
-    assert "gripper_tip" in exc.value.valid and exc.value.kind == "frame"
+    assert ym.TOOL_FRAME in exc.value.valid and exc.value.kind == "frame"
     with pytest.raises(UnknownNameError):
         poe.extract(model, base_frame="nowhere")
 

@@ -9,9 +9,9 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
-from control.experiments import scenarios
-from control.core.adaptive import AdaptiveController
 from control.apps.cli import main
+from control.core.adaptive import AdaptiveController
+from control.experiments import scenarios
 from control.sim.plants import PinocchioPlant
 from control.sim.simulation import SimConfig, simulate
 from youbot_model import dynamics as dy

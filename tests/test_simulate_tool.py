@@ -29,3 +29,25 @@ def test_user_errors_exit_2_without_traceback():
                              capture_output=True, text=True)  # fmt: skip
         assert run.returncode == 2, argv
         assert "Traceback" not in run.stderr and run.stderr.strip().count("\n") == 0, run.stderr
+
+
+def test_one_registry_serves_the_tool_closed_loop_and_kinematic():
+    """``youbot simulate`` offers exactly the registry's scenarios; each has its kind."""
+    import pytest
+
+    from control.apps.cli import build_parser
+    from control.experiments import scenarios as sc
+    from youbot_model.exceptions import UnknownNameError
+
+    assert list(sc.REGISTRY) == [*sc.SCENARIOS, *sc.KINEMATIC_SCENARIOS]
+    assert {sc.KINEMATIC_SCENARIOS[n].kind for n in sc.KINEMATIC_SCENARIOS} == {sc.KINEMATIC}
+    assert {s.kind for s in sc.SCENARIOS.values()} == {sc.CLOSED_LOOP}
+    assert set(sc.KINEMATIC_SCENARIOS) == {"kinematic-circle", "capture-line", "freedoms-pose"}
+    parser = build_parser()
+    for name in sc.REGISTRY:
+        assert parser.parse_args(["simulate", name]).scenario == name
+    assert sc.get("capture-line").base == "planar" and sc.get("frantic").build is not None
+    with pytest.raises(UnknownNameError, match="kinematic-circle"):
+        sc.get("nosuch")
+    with pytest.raises(UnknownNameError, match="kinematic scenario"):
+        sc.run_kinematic("frantic")

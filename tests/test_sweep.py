@@ -1,4 +1,4 @@
-"""control.experiments.sweep / tools/sweep.py: the design, one run, the table, resuming, the Dask cluster."""
+"""control.experiments.sweep / youbot sweep: the design, one run, the table, resuming, the Dask cluster."""
 
 from __future__ import annotations
 
@@ -12,8 +12,10 @@ import numpy as np
 import pytest
 
 import youbot_model as ym
+from control.apps.cli import main as youbot
 from control.experiments import sweep
 from control.experiments.sweep import RunSpec, Span
+from control.sim.logs import jsonable
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -23,9 +25,17 @@ TINY = {"bandwidth_rad_s": (20.0, 3000.0), "period_s": (2.5e-3,)}
 SETTINGS = {"duration_s": 0.1}
 
 
+def _sweep(argv):
+    """The exit status of ``youbot sweep ARGV`` (a usage error's too: argparse exits)."""
+    try:
+        return youbot(["sweep", *argv])
+    except SystemExit as exc:
+        return int(exc.code or 0)
+
+
 def _comparable(rows):
     """The rows as text without the wall time, sorted by run id (NaN == NaN)."""
-    return sorted(tuple(sweep._format(r[c]) for c in sweep.COLUMNS if c != "wall_time_s") for r in rows)
+    return sorted(tuple(sweep.format_value(r[c]) for c in sweep.COLUMNS if c != "wall_time_s") for r in rows)
 
 
 def test_grid_and_random_designs_are_deterministic():
@@ -117,7 +127,7 @@ def test_the_table_streams_and_an_interrupted_sweep_resumes(tmp_path):
         sweep.run_sweep(specs, table, workers=1, progress=False, on_row=stop_after_two)
     assert [r["run_id"] for r in sweep.read_table(table)] == seen
     with open(table, "a") as f:
-        f.write(sweep._line(full.rows[0])[:40])  # a torn last line
+        f.write(sweep.table_line(full.rows[0])[:40])  # a torn last line
     resumed = sweep.run_sweep(specs, table, workers=1, progress=False)
     assert (resumed.ran, resumed.skipped, resumed.pending) == (2, 2, 0)
     ids = [r["run_id"] for r in sweep.read_table(table)]
@@ -184,30 +194,30 @@ def test_summary_bands_and_maps(tmp_path):
     assert names == sorted(["error_map_inertia_1ms.png", "error_map_diagonal_1ms.png", "stable_fraction.png",
                             "error_map_inertia_2.5ms.png", "error_map_diagonal_2.5ms.png"])  # fmt: skip
     assert all(f.read_bytes()[:4] == b"\x89PNG" for f in files)
-    json.dumps(sweep._jsonable(s), allow_nan=False)
+    json.dumps(jsonable(s), allow_nan=False)
     # a random design's second axis is binned (here 8 geometric bins of gamma)
-    index, labels = sweep._y_cells(list(np.geomspace(10.0, 1000.0, 30)), "gamma")
+    index, labels = sweep.y_cells(list(np.geomspace(10.0, 1000.0, 30)), "gamma")
     assert len(labels) == 8 and (index(10.0), index(1000.0)) == (0, 7) and labels[0] == "10–17.8"
 
 
 def test_the_tool_runs_resumes_and_writes_the_maps(tmp_path, capsys):
     argv = ["--bandwidth", "20,3000", "--period", "0.0025", "--gains", "inertia", "--duration", "0.05",
             "--workers", "1", "--no-progress", "--out", str(tmp_path)]  # fmt: skip
-    assert sweep.main(argv) == 0
+    assert _sweep(argv) == 0
     assert "2 run now" in capsys.readouterr().out
-    assert sweep.main(argv) == 0
+    assert _sweep(argv) == 0
     assert "0 run now, 2 already in" in capsys.readouterr().out
     for name in ("runs.csv", "summary.json", "stable_fraction.png", "error_map_inertia_2.5ms.png"):
         assert (tmp_path / name).is_file(), name
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["n_runs"] == 2 and summary["bands"][0]["band_rad_s"] == [20.0, 20.0]
-    assert sweep.main([*argv, "--bandwidth", "20,100,3000", "--limit", "0", "--no-maps"]) == 1  # pending
+    assert _sweep([*argv, "--bandwidth", "20,100,3000", "--limit", "0", "--no-maps"]) == 1  # pending
 
 
 def test_user_errors_exit_2_with_one_line(capsys):
     for argv in (["--scenario", "nosuch"], ["--workers", "0"], ["--period", "1"], ["--gains", "joint"],
                  ["--map-y", "bandwidth"], ["--bandwidth", "5:2000"], ["--perturb", "0,2"]):  # fmt: skip
-        assert sweep.main([*argv, "--dry-run"]) == 2, argv
+        assert _sweep([*argv, "--dry-run"]) == 2, argv
         err = capsys.readouterr().err
         assert err.strip().count("\n") == 0 and "error" in err, (argv, err)
     for argv in (["--bandwidth", "-5"], ["--zeta", "0.5"]):  # the tool itself, as a user runs it

@@ -1,4 +1,4 @@
-"""Teach and repeat (issue 10, part 2): the hand, the limit-respecting smoothing, the replay, the tool."""
+"""Teach and repeat: the hand, the limit-respecting smoothing, the replay, the tool (``youbot teach``)."""
 
 from __future__ import annotations
 
@@ -14,15 +14,27 @@ import numpy as np
 import pytest
 
 import youbot_model as ym
-from control.experiments import scenarios
+from control.apps import cli
+from control.core.safety import SafeController
+from control.core.trajectories import smooth_step
+from control.experiments import scenarios, setups
+from control.experiments.teach import (
+    POSITION_MARGIN,
+    RECORD_TOLERANCE,
+    Limits,
+    limit_margins,
+    smooth_within_limits,
+)
 from control.sim.hand import HandOnPlant, HandPath, VirtualHand, push_path
 from control.sim.plants import make_plant
-from control.core.safety import SafeController
-from control.experiments.teach import POSITION_MARGIN, RECORD_TOLERANCE, Limits, limit_margins, main, smooth_within_limits
-from control.core.trajectories import smooth_step
 
 TOOL = Path(__file__).resolve().parents[1] / "tools" / "teach.py"
 MODEL = ym.load("fixed").model
+
+
+def main(argv: list[str]) -> int:
+    """``youbot teach ARGV`` (its usage errors raise SystemExit, as argparse's do)."""
+    return cli.main(["teach", *argv])
 
 
 # ------------------------------------------------------------------------------------ hand
@@ -86,7 +98,8 @@ def test_hand_refuses_bad_arguments_naming_them():
         (lambda: HandPath([0.0, 1.0], [[0.0, 0.0, 0.0], [math.inf, 0.0, 0.0]]), ym.NonFiniteError, "points"),
         (lambda: HandPath([1.0, 0.0], np.zeros((2, 3))), ym.OptionError, "increasing"),
         (lambda: HandOnPlant(plant, hand, frame="nope"), ym.UnknownNameError, "unknown frame 'nope'"),
-        (lambda: HandOnPlant(plant, hand, frame="arm_link_3"), ym.OptionError, "tool frame 'gripper_tip'"),
+        (lambda: HandOnPlant(plant, hand, frame="arm_link_3"), ym.OptionError,
+         f"tool frame '{ym.TOOL_FRAME}'"),
         (lambda: HandOnPlant(plant, path), ym.OptionError, "hand"),
     ]  # fmt: skip
     for call, error, says in cases:
@@ -94,7 +107,7 @@ def test_hand_refuses_bad_arguments_naming_them():
             call()
     with pytest.raises(ym.UnknownNameError) as info:
         HandOnPlant(plant, hand, frame="nope")
-    assert "gripper_tip" in info.value.valid and "arm_link_5" in info.value.valid
+    assert ym.TOOL_FRAME in info.value.valid and "arm_link_5" in info.value.valid
     HandOnPlant(plant, hand)  # the plant's tool frame: accepted
 
 
@@ -234,7 +247,7 @@ def test_recording_far_outside_the_limits_is_refused_not_clipped():
     with pytest.raises(ym.LogError, match="outside its limits") as info:
         smooth_within_limits(t, np.full((t.size, MODEL.nv), 50.0), lim)
     assert info.value.field == "q" and "q = 50 rad" in str(info.value)
-    rest = np.tile(scenarios._arm_pose(MODEL, [0.0, 30.0, 50.0, -60.0, 0.0]), (t.size, 1))
+    rest = np.tile(setups.arm_pose(MODEL, [0.0, 30.0, 50.0, -60.0, 0.0]), (t.size, 1))
     for beyond, refused in ((0.09, False), (0.11, True)):
         q = rest.copy()
         q[1000:1200, 3] = lim.upper[3] + beyond
@@ -278,7 +291,7 @@ def test_teach_scenario_records_smooths_and_replays_within_bounds():
 
 def _synthetic_log(path: Path) -> Path:
     t = np.arange(0.0, 2.0, 1e-3)
-    q = np.tile(scenarios._arm_pose(MODEL, [0.0, 30.0, 50.0, -60.0, 0.0]), (t.size, 1))
+    q = np.tile(setups.arm_pose(MODEL, [0.0, 30.0, 50.0, -60.0, 0.0]), (t.size, 1))
     q[:, 0] += 0.2 * np.sin(np.pi * t / 2.0) ** 2
     np.savez(path, t=t, q=q)
     return path
@@ -330,4 +343,5 @@ def test_tool_script_reports_a_bad_log_in_one_line_without_traceback(tmp_path):
     p = subprocess.run([sys.executable, str(TOOL), "replay", str(tmp_path / "nothing.npz"), "--out",
                         str(tmp_path / "o")], capture_output=True, text=True, timeout=120)  # fmt: skip
     assert p.returncode == 2 and "Traceback" not in p.stderr
-    assert p.stderr.strip().splitlines() == [f"teach: error: {tmp_path / 'nothing.npz'}: no such log file"]
+    missing = tmp_path / "nothing.npz"
+    assert p.stderr.strip().splitlines() == [f"youbot teach: error: {missing}: no such log file"]

@@ -92,10 +92,10 @@ def test_smooth_step_ends_integral_and_derivatives(profile):
 @pytest.mark.parametrize("profile", PROFILES)
 def test_cell_maxima_are_the_maxima_on_each_cell(profile):
     """The per-cell maxima behind Excitation's fade-in bounds: upper bounds, and attained."""
-    from control.core.trajectories import _cell_maxima
+    from control.core.trajectories import cell_maxima
 
     cells = 64
-    hi, s_max, ds_max, dds_max = _cell_maxima(profile, cells)
+    hi, s_max, ds_max, dds_max = cell_maxima(profile, cells)
     np.testing.assert_allclose(hi, np.arange(1, cells + 1) / cells)
     u = np.linspace(0.0, 1.0, 2001)
     for i in range(cells):

@@ -1,4 +1,4 @@
-"""Goals that yield (issue 10, part 3): the admittance, the movable directions, the scenario."""
+"""Goals that yield: the admittance, the movable directions, the scenario."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import pytest
 from scipy.linalg import null_space
 
 import youbot_model as ym
-from control.experiments import scenarios
 from control.core.trajectories import Circle
+from control.experiments import scenarios, setups
 from control.experiments.yielding import (
     LAMBDA,
     YIELD_CIRCLE,
@@ -50,7 +50,7 @@ def _projection_rotation_deg(model, Q):
     """max over the configurations Q of the Kantorovich angle of the damped projector on the
     tool's orientation-preserving directions, computed here from the SVD of J_v N (N an
     orthonormal basis of J_ω's null space, scipy): P = U diag(σ²/(σ² + λ²)) Uᵀ."""
-    data, fid = model.createData(), model.getFrameId("gripper_tip")
+    data, fid = model.createData(), model.getFrameId(ym.TOOL_FRAME)
     worst = 0.0
     for q in Q:
         J = pin.computeFrameJacobian(model, data, q, fid, _LWA)
@@ -71,7 +71,7 @@ def _hand_forces(run):
     log = run.log
     robot = ym.load("yaw")
     model = robot.model
-    goal = scenarios._circle(*YIELD_CIRCLE)(robot).reference
+    goal = setups.circle_setup(robot, *YIELD_CIRCLE).reference
     t = log["hand_t"]
     assert np.array_equal(t, log["t"])  # one hand sample per control period, at the logged state
     G = [goal.sample(float(x)) for x in t]
@@ -83,7 +83,7 @@ def _hand_forces(run):
     dh = dc + np.where((tau >= 0) & (tau < T), 3 * L * (1 - x) ** 2 / T, 0.0)[:, None] * PUSH
     y = np.clip((t - YIELD_T_OFF + YIELD_RELEASE) / YIELD_RELEASE, 0.0, 1.0)
     w = np.where((t >= YIELD_T_ON) & (t < YIELD_T_OFF), 1 - y**3 * (10 - 15 * y + 6 * y * y), 0.0)[:, None]
-    data, fid = model.createData(), model.getFrameId("gripper_tip")
+    data, fid = model.createData(), model.getFrameId(ym.TOOL_FRAME)
     v = np.array([pin.computeFrameJacobian(model, data, q, fid, _LWA)[:3] @ dq
                   for q, dq in zip(log["q"], log["dq"], strict=True)])  # fmt: skip
     K, D = YIELD_STIFFNESS, YIELD_HAND_DAMPING
@@ -206,8 +206,8 @@ def test_movable_directions_of_the_six_and_five_joint_arm():
     2–4 with θ2 + θ3 + θ4 fixed); sideways, along joint 2's axis, it would need joint 1, which
     turns the tool: P annihilates that axis."""
     six = ym.load("yaw").model
-    q6 = scenarios._arm_pose(six, scenarios.CIRCLE_START_DEG)
-    fid = six.getFrameId("gripper_tip")
+    q6 = setups.arm_pose(six, setups.CIRCLE_START_DEG)
+    fid = six.getFrameId(ym.TOOL_FRAME)
     P6 = movable_directions(six, six.createData(), q6, fid, damping=0.01)
     # independently: an orthonormal basis N of J_ω's null space (scipy), σ of J_v N, and
     # P = U diag(σ²/(σ² + λ²)) Uᵀ
@@ -216,16 +216,16 @@ def test_movable_directions_of_the_six_and_five_joint_arm():
     np.testing.assert_allclose(P6, U @ np.diag(sig**2 / (sig**2 + 1e-4)) @ U.T, atol=1e-9)
     assert np.linalg.eigvalsh(P6).min() > 0.95  # σ_min = 0.049 m ≫ λ = 0.01 m: every direction
     five = ym.load("fixed").model
-    q5 = scenarios._arm_pose(five, scenarios.CIRCLE_START_DEG)
+    q5 = setups.arm_pose(five, setups.CIRCLE_START_DEG)
     data = five.createData()
-    P5 = movable_directions(five, data, q5, five.getFrameId("gripper_tip"))
+    P5 = movable_directions(five, data, q5, five.getFrameId(ym.TOOL_FRAME))
     J = pin.computeJointJacobians(five, five.createData(), q5)  # world frame: columns [v; ω]
     axis = J[3:, five.joints[five.getJointId("arm_joint_2")].idx_v]  # joint 2's axis, world
     assert np.linalg.norm(P5 @ axis) < 1e-6
     w = np.sort(np.linalg.eigvalsh(P5))
     assert w[0] < 1e-6 and w[1] > 0.95  # rank 2: the plane
     # without holding the orientation the five-joint arm moves its tool every way
-    P5free = movable_directions(five, data, q5, five.getFrameId("gripper_tip"), hold_orientation=False)
+    P5free = movable_directions(five, data, q5, five.getFrameId(ym.TOOL_FRAME), hold_orientation=False)
     assert np.linalg.eigvalsh(P5free).min() > 0.9
 
 
@@ -278,7 +278,7 @@ def test_bad_arguments_raise_errors_that_name_them():
         (lambda: Admittance().step([1.0, 0.0], np.eye(3), 1e-3), ym.ShapeError, "force"),
         (lambda: Admittance().step([1.0, 0.0, 0.0], np.eye(2), 1e-3), ym.ShapeError, "projector"),
         (lambda: Admittance().step([1.0, 0.0, 0.0], np.eye(3), math.nan), ym.OptionError, "dt"),
-        (lambda: YieldingGoal(circle, model, _Still(), frame="nope"), ym.UnknownNameError, "gripper_tip"),
+        (lambda: YieldingGoal(circle, model, _Still(), frame="nope"), ym.UnknownNameError, ym.TOOL_FRAME),
         (lambda: YieldingGoal(object(), model, _Still()), ym.OptionError, "reference"),
         (lambda: YieldingGoal(circle, model, object()), ym.OptionError, "watch.period"),
         (lambda: YieldingGoal(circle, model, _Still(), admittance=1.0), ym.OptionError, "admittance"),

@@ -1,28 +1,44 @@
-"""control: Jacobian guidance, trajectories, adaptive and baseline torque controllers, simulation.
+"""control: Jacobian guidance, adaptive and baseline torque control, simulation, playback.
+
+The layers, each importing only those below it:
+
+* :mod:`control.core` — what a user's own loop imports (re-exported here): controllers,
+  gains, trajectories, guidance, the Cartesian loop, the observer, the fail-safe wrapper;
+* :mod:`control.sim` — the Pinocchio and MuJoCo plants, :func:`~control.sim.simulate`, logs;
+* :mod:`control.experiments` and :mod:`control.viz` — named runs; playback and plots;
+* :mod:`control.apps` — the ``youbot`` command.
 
 Public names (import from here)::
 
-    from control import JacobianGuidance, AdaptiveController, CartesianLoop
+    from control import AdaptiveController, JacobianGuidance, CartesianLoop, SafeController
 """
 
-from control.core.adaptive import AdaptiveController
-from control.core.guidance import (
+from control.core import (
+    AdaptiveController,
+    CartesianLoop,
+    CartesianSample,
+    Circle,
+    ComputedTorque,
+    ContactDetector,
+    Excitation,
+    GainDesign,
+    GravityCompensation,
     GuidanceResult,
     GuidanceStatus,
     JacobianGuidance,
-    TaskWeights,
-    UnreachableError,
-    UnreachableWarning,
-)
-from control.core.loop import CartesianLoop
-from control.core.trajectories import (
-    CartesianSample,
-    Circle,
-    Excitation,
     JointSample,
     Line,
+    MomentumObserver,
     ObjectCapture,
     OperatorFilter,
+    PDGravity,
+    SafeController,
+    StepInfo,
+    TaskWeights,
+    TorqueController,
+    UnreachableError,
+    UnreachableWarning,
+    design_gains,
 )
 
 __all__ = [
@@ -30,15 +46,25 @@ __all__ = [
     "CartesianLoop",
     "CartesianSample",
     "Circle",
+    "ComputedTorque",
+    "ContactDetector",
     "Excitation",
+    "GainDesign",
+    "GravityCompensation",
     "GuidanceResult",
     "GuidanceStatus",
     "JacobianGuidance",
     "JointSample",
     "Line",
+    "MomentumObserver",
     "ObjectCapture",
     "OperatorFilter",
+    "PDGravity",
+    "SafeController",
+    "StepInfo",
     "TaskWeights",
+    "TorqueController",
     "UnreachableError",
     "UnreachableWarning",
+    "design_gains",
 ]

@@ -44,7 +44,9 @@ from youbot_model.exceptions import (
     UnsupportedModelError,
     YoubotError,
 )
+from youbot_model.models import as_model
 from youbot_model.params import PARAM_SETS, load_params
+from youbot_model.perturb import perturbed_model
 
 __all__ = [
     "ARM_JOINTS",
@@ -67,6 +69,7 @@ __all__ = [
     "UnsupportedModelError",
     "Variant",
     "YoubotError",
+    "as_model",
     "dynamics",
     "example_robots_dir",
     "from_thesis",
@@ -76,6 +79,7 @@ __all__ = [
     "load_example_robot",
     "load_params",
     "load_urdf",
+    "perturbed_model",
     "poe",
     "pose",
     "screws",

@@ -23,13 +23,31 @@ import pinocchio as pin
 from youbot_model.exceptions import ShapeError, UnknownNameError
 from youbot_model.params import ARM_JOINT_NAMES, FINGER_JOINT_NAMES
 
+__all__ = [
+    "ARM_JOINTS",
+    "BASE_JOINTS",
+    "FINGER_JOINTS",
+    "POSES",
+    "THESIS_OFFSETS",
+    "THESIS_SIGNS",
+    "TOOL_FRAME",
+    "degrees_table",
+    "from_thesis",
+    "pose",
+    "to_thesis",
+]
+
+#: Joints of each base variant (``fixed``, ``yaw``, ``planar``), before the arm's.
 BASE_JOINTS: dict[str, tuple[str, ...]] = {
     "fixed": (),
     "yaw": ("base_yaw",),
     "planar": ("base_x", "base_y", "base_yaw"),
 }
+#: The five arm joints, base to wrist.
 ARM_JOINTS: tuple[str, ...] = ARM_JOINT_NAMES
+#: The two prismatic finger joints [m].
 FINGER_JOINTS: tuple[str, ...] = FINGER_JOINT_NAMES
+#: The tool frame: the grasp centre on the wrist-roll axis (the same point without the gripper).
 TOOL_FRAME = "gripper_tip"
 
 #: Driver angles [rad] of the candle pose = the thesis' zero (thesis ch. 4 C++ listing).

@@ -31,6 +31,24 @@ from youbot_model.params import (
     urdf_dir,
 )
 
+__all__ = [
+    "BASES",
+    "EXAMPLE_ROBOTS",
+    "XACRO_FILE",
+    "Variant",
+    "check_model_axes",
+    "check_model_inertias",
+    "check_model_joints",
+    "example_robots_dir",
+    "generate_urdf",
+    "load",
+    "load_example_robot",
+    "load_urdf",
+    "shipped_variants",
+    "urdf_filename",
+    "urdf_path",
+]
+
 #: Base variants: welded to the ground, yaw only (thesis' 6-joint case), planar x-y-yaw (8 joints).
 BASES: tuple[str, ...] = ("fixed", "yaw", "planar")
 
@@ -145,7 +163,7 @@ def load_urdf(
     path = Path(path)
     if not path.is_file():
         raise DescriptionError(path, "no such URDF file")
-    try:  # well-formedness only (namespaces too, as minidom checked): expat without a DOM, ~25x faster
+    try:  # well-formedness only (namespaces too, as minidom checked): expat, without building a DOM
         with path.open("rb") as f:
             xml.parsers.expat.ParserCreate(namespace_separator=" ").ParseFile(f)
     except xml.parsers.expat.ExpatError as exc:

@@ -29,10 +29,11 @@ Conventions
 Fast input checks
 -----------------
 Every vector argument is checked for shape (:class:`ShapeError`) and finiteness
-(:class:`NonFiniteError`) at the boundary; a float64 array of the right shape costs about a
-microsecond (see ``_vec``).  Results are not checked again (Pinocchio does not turn finite
-inputs into NaN), except the torque and acceleration of :func:`inverse_dynamics` and
-:func:`forward_dynamics`, which would overflow for absurd velocities (≳ 1e150).
+(:class:`NonFiniteError`) at the boundary, cheaply for a float64 array of the right shape (see
+``_vec``); the ``*_unchecked`` regressors skip them for loops that checked already.  Results are
+not checked again (Pinocchio does not turn finite inputs into NaN), except the torque and
+acceleration of :func:`inverse_dynamics` and :func:`forward_dynamics`, which would overflow for
+absurd velocities (≳ 1e150).
 
 Slotine–Li regressor
 --------------------
@@ -59,11 +60,11 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
-import scipy.linalg
 
-from youbot_model.exceptions import NonFiniteError, OptionError, ParameterError, ShapeError
+from youbot_model.exceptions import NonFiniteError, ParameterError, ShapeError
+from youbot_model.identifiable import BaseParameters, base_parameters, base_regressor
 from youbot_model.params import check_inertia
-from youbot_model.validation import as_matrix, as_positive, as_vector
+from youbot_model.validation import as_positive, as_vector
 
 __all__ = [
     "BaseParameters",
@@ -79,12 +80,14 @@ __all__ = [
     "inverse_dynamics",
     "joint_torque_regressor",
     "mass_matrix",
-    "symmetrised",
     "n_parameters",
     "parameter_vector",
     "set_parameter_vector",
     "slotine_li_regressor",
     "slotine_li_regressor_parts",
+    "slotine_li_regressor_parts_unchecked",
+    "slotine_li_regressor_unchecked",
+    "symmetrised",
 ]
 
 _F64 = np.dtype(np.float64)  # numpy's float64 descriptor is a singleton: `is` is exact
@@ -92,7 +95,6 @@ _NDARRAY = np.ndarray
 _isfinite = math.isfinite
 _INV_SQRT8 = 1.0 / math.sqrt(8.0)
 _ZEROS: dict[int, np.ndarray] = {}
-_BETA_ZERO = 1e-12  # relative size below which a regrouping coefficient is a rounded zero
 
 # Units of the joint-space quantities, for error messages.
 _Q, _DQ, _DDQ, _TAU = "rad or m", "rad/s or m/s", "rad/s² or m/s²", "N·m or N"
@@ -365,7 +367,7 @@ def slotine_li_regressor(
     Returns:
         ``(nv, 10 (njoints − 1))`` matrix, columns as :func:`joint_torque_regressor`.
     """
-    return _slotine_li(model, data, *_reference_args(model, q, dq, dq_r, ddq_r))
+    return slotine_li_regressor_unchecked(model, data, *_reference_args(model, q, dq, dq_r, ddq_r))
 
 
 def _reference_args(model: pin.Model, q, dq, dq_r, ddq_r) -> tuple[np.ndarray, ...]:
@@ -375,11 +377,16 @@ def _reference_args(model: pin.Model, q, dq, dq_r, ddq_r) -> tuple[np.ndarray, .
             _vec(ddq_r, nv, "ddq_r", _DDQ))  # fmt: skip
 
 
-def _slotine_li(model: pin.Model, data: pin.Data, q: np.ndarray, dq: np.ndarray, dq_r: np.ndarray,
-                ddq_r: np.ndarray) -> np.ndarray:  # fmt: skip
-    """:func:`slotine_li_regressor` without the input checks, for callers that checked them
-    (the control loop: :class:`control.core.adaptive.AdaptiveController`).  The arguments must be
-    finite float64 vectors of the right lengths; nothing is verified here."""
+def slotine_li_regressor_unchecked(model: pin.Model, data: pin.Data, q: np.ndarray, dq: np.ndarray,
+                                   dq_r: np.ndarray, ddq_r: np.ndarray) -> np.ndarray:  # fmt: skip
+    """:func:`slotine_li_regressor` without the input checks, for a control loop that checked them
+    already (e.g. the adaptive controller, once per period).
+
+    The arguments must be finite float64 vectors of the right lengths (``q``: ``nq`` [rad or m];
+    ``dq``, ``dq_r`` [rad/s or m/s], ``ddq_r`` [rad/s² or m/s²]: ``nv``); nothing is verified:
+    a wrong one gives a wrong regressor or a Pinocchio error, not a
+    :class:`~youbot_model.exceptions.YoubotError`.  Returns the same ``(nv, 10 (njoints − 1))``
+    matrix as :func:`slotine_li_regressor`."""
     reg = pin.computeJointTorqueRegressor
     v = dq + dq_r
     v *= _INV_SQRT8
@@ -422,12 +429,13 @@ def slotine_li_regressor_parts(
     Returns:
         :class:`SlotineLiParts` of three ``(nv, 10 (njoints − 1))`` matrices.
     """
-    return _slotine_li_parts(model, data, *_reference_args(model, q, dq, dq_r, ddq_r))
+    return slotine_li_regressor_parts_unchecked(model, data, *_reference_args(model, q, dq, dq_r, ddq_r))
 
 
-def _slotine_li_parts(model: pin.Model, data: pin.Data, q: np.ndarray, dq: np.ndarray, dq_r: np.ndarray,
-                      ddq_r: np.ndarray) -> SlotineLiParts:  # fmt: skip
-    """:func:`slotine_li_regressor_parts` without the input checks (see :func:`_slotine_li`)."""
+def slotine_li_regressor_parts_unchecked(model: pin.Model, data: pin.Data, q: np.ndarray, dq: np.ndarray,
+                                         dq_r: np.ndarray, ddq_r: np.ndarray) -> SlotineLiParts:  # fmt: skip
+    """:func:`slotine_li_regressor_parts` without the input checks: the arguments as
+    :func:`slotine_li_regressor_unchecked` takes them, nothing verified."""
     reg = pin.computeJointTorqueRegressor
     zero = _zeros(model.nv)
     Y_G = reg(model, data, q, zero, zero)
@@ -523,94 +531,3 @@ def _inertia(p: np.ndarray, name: str, physical: bool) -> pin.Inertia:
 def friction_parameters(model: pin.Model) -> np.ndarray:
     """``[d; f]`` (2 nv,): ``model.damping`` [N·m·s/rad] then ``model.friction`` [N·m]."""
     return np.concatenate([model.damping, model.friction])
-
-
-# --------------------------------------------------------------------------------------------
-# base (identifiable) parameters
-# --------------------------------------------------------------------------------------------
-
-
-class BaseParameters(NamedTuple):
-    """A base (identifiable) parameter set: ``π_b = regroup @ π``.
-
-    Attributes:
-        independent: ``(rank,)`` sorted column indices of the joint torque regressor kept.
-        regroup: ``(rank, 10 (njoints − 1))`` matrix ``K`` with ``K[:, independent] = I`` and
-            ``Y[:, independent] @ (K π) == Y @ π`` for every state.
-        rank: the number of base parameters.
-    """
-
-    independent: np.ndarray
-    regroup: np.ndarray
-    rank: int
-
-
-def base_parameters(
-    model: pin.Model, n_samples: int = 100, seed: int = 0, tol: float = 1e-9
-) -> BaseParameters:
-    """Base parameters from the numerical rank of stacked joint torque regressors.
-
-    The regressors at ``n_samples`` random states (``q`` every joint over ±π rad or ±π m from
-    neutral, ``q̇``, ``q̈`` standard normal) are stacked into ``W``; a QR decomposition with
-    column pivoting ``W P = Q R`` (``scipy.linalg.qr(pivoting=True)``) gives the rank as the
-    number of ``|R_ii| > tol |R_00|`` and the independent columns as the first ``rank``
-    pivots.  The other columns are combinations ``W_2 = W_1 β`` with ``β = R_11⁻¹ R_12``, so
-    ``W π = W_1 (π_1 + β π_2)`` and ``K = [I β]`` (columns in model order).  The entries of ``β``
-    are kinematic constants (lengths, squared lengths, ±1: ≳ 1e-6 for the arms here); entries
-    below ``1e-12 max(1, |β|)`` are the rounding noise of exact zeros (≲ 1e-14 here) and are set
-    to 0.
-
-    Args:
-        model: the robot (its parameter values do not matter, only its kinematics).
-        n_samples: number of random states; ``n_samples · nv`` must be at least the number of
-            parameters.
-        seed: seed of ``numpy.random.default_rng``.
-        tol: relative rank threshold on the diagonal of ``R``.
-
-    Returns:
-        :class:`BaseParameters`.
-    """
-    p = n_parameters(model)
-    if not isinstance(n_samples, int) or n_samples * model.nv < p:
-        raise OptionError(f"n_samples must be an integer >= {-(-p // model.nv)}, got {n_samples!r}")
-    tol = as_positive(tol, "tol", upper=1.0)
-    W = _stacked_regressors(model, n_samples, np.random.default_rng(seed))
-    _, R, perm = scipy.linalg.qr(W, mode="economic", pivoting=True)
-    diag = np.abs(np.diag(R))
-    rank = int(np.count_nonzero(diag > tol * diag[0]))
-    beta = scipy.linalg.solve_triangular(R[:rank, :rank], R[:rank, rank:])
-    beta[np.abs(beta) < _BETA_ZERO * max(1.0, np.abs(beta).max(initial=0.0))] = 0.0
-    order = np.argsort(perm[:rank])
-    K = np.zeros((rank, p))
-    K[np.arange(rank), perm[:rank]] = 1.0
-    K[:, perm[rank:]] = beta
-    return BaseParameters(perm[:rank][order], K[order], rank)
-
-
-def _stacked_regressors(model: pin.Model, n: int, rng: np.random.Generator) -> np.ndarray:
-    data = model.createData()
-    q0 = pin.neutral(model)
-    rows = []
-    for _ in range(n):
-        q = pin.integrate(model, q0, rng.uniform(-np.pi, np.pi, model.nv))
-        dq, ddq = rng.standard_normal((2, model.nv))
-        rows.append(pin.computeJointTorqueRegressor(model, data, q, dq, ddq))
-    return np.vstack(rows)
-
-
-def base_regressor(Y: object, bp: BaseParameters) -> np.ndarray:
-    """The base regressor ``Y_b = Y[:, bp.independent]``, with ``Y_b (K π) = Y π``.
-
-    Args:
-        Y: ``(rows, 10 (njoints − 1))`` joint torque or Slotine–Li regressor (or a stack).
-        bp: from :func:`base_parameters` for the same model.
-
-    Returns:
-        ``(rows, bp.rank)``.
-    """
-    p = bp.regroup.shape[1]
-    shape = np.shape(Y)
-    if len(shape) != 2 or shape[1] != p:
-        raise ShapeError(f"Y: expected shape (rows, {p}), got shape {shape}")
-    Y = as_matrix(Y, shape, "Y")
-    return Y[:, bp.independent]

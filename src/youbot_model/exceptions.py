@@ -8,7 +8,23 @@ Most also derive from the built-in exception of the same meaning (``ValueError``
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
+from typing import Protocol
+
+__all__ = [
+    "DescriptionError",
+    "LogError",
+    "NonFiniteError",
+    "OptionError",
+    "ParameterError",
+    "PortInUseError",
+    "SafetyError",
+    "SafetyEventLike",
+    "ShapeError",
+    "UnknownNameError",
+    "UnsupportedModelError",
+    "YoubotError",
+]
 
 
 class YoubotError(Exception):
@@ -125,6 +141,32 @@ class PortInUseError(YoubotError, OSError):
         return str(self.args[0])
 
 
+class SafetyEventLike(Protocol):
+    """What :class:`SafetyError` needs of its event: the fields of
+    :class:`control.core.safety.SafetyEvent` (a ``NamedTuple``, defined in a higher layer), by name
+    and in this order.
+
+    Attributes:
+        t: time of the call [s].
+        kind: what went wrong (one of ``control.core.safety.KINDS``).
+        joint: index of the (first) joint concerned, or None.
+        value: the offending number (a joint value [rad, rad/s, N·m], dt [s], a demand ratio).
+        detail: what was expected.
+    """
+
+    @property
+    def t(self) -> float: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def joint(self) -> int | None: ...
+    @property
+    def value(self) -> float: ...
+    @property
+    def detail(self) -> str: ...
+    def __iter__(self) -> Iterator[object]: ...
+
+
 class SafetyError(YoubotError, RuntimeError):
     """A :class:`control.core.safety.SafeController` cannot return a safe torque, so the loop must stop
     (no torque is returned): a bad sample, reference or demand with ``policy="raise"``, a missed
@@ -135,8 +177,8 @@ class SafetyError(YoubotError, RuntimeError):
         event: the :class:`control.core.safety.SafetyEvent` (time [s], kind, joint, value, detail).
     """
 
-    def __init__(self, event: object):
+    def __init__(self, event: SafetyEventLike):
         self.event = event
-        t, kind, joint, value, detail = event  # type: ignore[misc]
+        t, kind, joint, value, detail = event
         where = "" if joint is None else f", joint {joint}"
         super().__init__(f"safety: {kind} at t = {t:.6g} s{where} (value {value!r}): {detail}")

@@ -7,6 +7,8 @@ import pinocchio as pin
 
 import youbot_model as ym
 
+__all__ = ["describe"]
+
 
 def describe(base: str, params: str) -> str:
     """A short text block describing one variant."""

@@ -31,6 +31,7 @@ from youbot_model.validation import as_vector
 
 __all__ = [
     "coriolis_matrix",
+    "dynamics_matrices",
     "forward_dynamics",
     "friction",
     "gravity",
@@ -231,6 +232,34 @@ def coriolis_matrix(pm: PoEModel, q: object, dq: object) -> np.ndarray:
     """
     dq = as_vector(dq, pm.n, "dq", "rad/s or m/s")
     return _christoffel(mass_matrix_derivatives(pm, q), dq)
+
+
+def dynamics_matrices(pm: PoEModel, q: object, dq: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``M(θ)``, ``C(θ, θ̇)`` and ``G(θ)`` of thesis eq. (24) from one pass over the chain.
+
+    The values of :func:`mass_matrix` (eqs. (34)-(36)), :func:`coriolis_matrix` (eqs. (37)-(39))
+    and :func:`gravity` (eq. (40)), with the exponentials, the adjoints ``A_li`` and the
+    transported twists ``A_li ξ_i`` computed once: what a model-based controller or an
+    integrator of eq. (42) needs at every step.
+
+    Args:
+        pm: the robot's twists, body inertias and gravity [m/s²] (reference frame).
+        q: joint positions (n,) [rad; m].
+        dq: joint velocities (n,) [rad/s; m/s].
+
+    Returns:
+        ``(M, C, G)``: the (n, n) inertia matrix [kg·m²], the (n, n) Coriolis and centrifugal
+        matrix [kg·m²/s] (``C @ dq`` [N·m]) and the (n,) gravity torques [N·m] (prismatic
+        joints: kg, kg/s and N).
+
+    Raises:
+        ShapeError, NonFiniteError: an argument of the wrong length or not finite.
+    """
+    dq = as_vector(dq, pm.n, "dq", "rad/s or m/s")
+    b, E, A, AXi = _chain(pm, q)
+    M = _mass_matrix(AXi, b.Mp)
+    C = _christoffel(_mass_matrix_derivatives(b, A, AXi), dq)
+    return M, C, _gravity(pm, b, _prefix(E))
 
 
 def potential_energy(pm: PoEModel, q: object) -> float:

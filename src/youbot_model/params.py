@@ -12,13 +12,27 @@ from __future__ import annotations
 
 import math
 from importlib import resources
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import Any, SupportsFloat
 
 import numpy as np
 import yaml
 
 from youbot_model.exceptions import DescriptionError, ParameterError, UnknownNameError
+
+__all__ = [
+    "ARM_JOINT_NAMES",
+    "ARM_LINK_NAMES",
+    "FINGER_JOINT_NAMES",
+    "PARAM_SETS",
+    "check_inertia",
+    "inertia_matrix",
+    "load_params",
+    "params_path",
+    "urdf_dir",
+    "validate_params",
+]
 
 #: The parameter sets shipped with the package.
 PARAM_SETS: tuple[str, ...] = ("kuka", "thesis")
@@ -139,7 +153,7 @@ def check_inertia(I: np.ndarray, item: str, path: object = None) -> None:
     if scale == 0.0:
         raise ParameterError("inertia is not positive definite: it is zero", path, item)
     J = I / scale
-    if float(np.abs(J - J.T).max()) > 1e-12 * max(1.0, scale) / scale:  # = np.allclose(rtol=0), 20x faster
+    if float(np.abs(J - J.T).max()) > 1e-12 * max(1.0, scale) / scale:  # = np.allclose(rtol=0)
         raise ParameterError(f"inertia is not symmetric: {I.tolist()}", path, item)
     ev = [float(e) for e in np.linalg.eigvalsh(J)]
     if ev[0] <= 0.0:
@@ -158,9 +172,9 @@ def check_inertia(I: np.ndarray, item: str, path: object = None) -> None:
         )
 
 
-def inertia_matrix(six: object) -> np.ndarray:
+def inertia_matrix(six: Iterable[SupportsFloat]) -> np.ndarray:
     """``[ixx, ixy, ixz, iyy, iyz, izz]`` [kg·m²] -> symmetric 3x3 matrix."""
-    ixx, ixy, ixz, iyy, iyz, izz = (float(v) for v in six)  # type: ignore[union-attr]
+    ixx, ixy, ixz, iyy, iyz, izz = (float(v) for v in six)
     return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
 
 

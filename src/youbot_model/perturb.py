@@ -15,6 +15,8 @@ import pinocchio as pin
 from youbot_model.exceptions import OptionError
 from youbot_model.validation import as_seed
 
+__all__ = ["perturbed_model"]
+
 
 def perturbed_model(model: pin.Model, fraction: float, seed: int = 0) -> pin.Model:
     """A copy of ``model`` whose bodies' mass, lever and inertia are each scaled by a seeded

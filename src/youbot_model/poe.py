@@ -10,7 +10,8 @@ gravity, damping, friction).  Everything else here is plain numpy on top of
 * :func:`spatial_jacobian` (eqs. (14)-(16), Pinocchio ``WORLD``), :func:`body_jacobian`
   (Pinocchio ``LOCAL``), :func:`world_jacobian` (eqs. (17)-(18), Pinocchio
   ``LOCAL_WORLD_ALIGNED``) and its time derivative :func:`world_jacobian_dot`;
-* :func:`pose_vector` ``x = [p; ωθ]`` (eq. (10)) and its :func:`analytic_jacobian` (eq. (11)).
+* :func:`pose_vector` ``x = [p; ωθ]`` (eq. (10)) and its :func:`analytic_jacobian` (eq. (11));
+* :func:`tool_kinematics`: ``g_st``, ``J`` and ``J̇ q̇`` together, from one pass of the products.
 
 Frames: ``s`` is the reference frame, a frame *fixed in space* that coincides with the model's
 ``base_frame`` at ``q_ref`` (default: Pinocchio's world, ``"universe"``).  Twists are
@@ -26,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from youbot_model import screws
+from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import (
     NonFiniteError,
     ShapeError,
@@ -46,6 +48,7 @@ __all__ = [
     "link_poses",
     "pose_vector",
     "spatial_jacobian",
+    "tool_kinematics",
     "world_jacobian",
     "world_jacobian_dot",
 ]
@@ -306,9 +309,46 @@ def world_jacobian_dot(pm: PoEModel, q: object, dq: object) -> np.ndarray:
     G = _prefix_products(pm, q)
     p = _fk(pm, G)[:3, 3]
     Js = _spatial(pm, G)
+    return _world_dot(Js, _world(Js, p), p, dq)
+
+
+def tool_kinematics(pm: PoEModel, q: object, dq: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Tool pose, geometric Jacobian and ``J̇ q̇`` from one pass of the prefix products.
+
+    The values of :func:`fk` (thesis eq. (7)), :func:`world_jacobian` (eqs. (14)-(18)) and
+    ``world_jacobian_dot(pm, q, dq) @ dq`` (eqs. (11), (12), (22)), with the exponentials
+    ``e^{ξ̂ᵢθᵢ}``, their prefix products and the spatial columns ``ξ'ᵢ`` computed once: what a
+    Cartesian controller needs every period (``p̈ = J q̈ + J̇ q̇``, twist acceleration in the
+    orientation of ``s``).
+
+    Args:
+        pm: the robot.
+        q: (n,) joint coordinates [rad | m].
+        dq: (n,) joint velocities [rad/s | m/s].
+
+    Returns:
+        ``(g_st, J, J̇q̇)``: the (4, 4) tool pose in ``s`` (p [m]); the (6, n) Jacobian, rows
+        ``[ṗ; ω]`` [m/s, rad/s per unit q̇]; the (6,) vector ``J̇ q̇`` [m/s², rad/s²].
+
+    Raises:
+        ShapeError, NonFiniteError: ``q`` or ``dq`` of the wrong length or not finite.
+    """
+    q = _q(pm, q)
+    dq = as_vector(dq, pm.n, "dq", "rad/s or m/s")
+    G = _prefix_products(pm, q)
+    g = _fk(pm, G)
+    p = g[:3, 3]
+    Js = _spatial(pm, G)
+    J = _world(Js, p)
+    return g, J, _world_dot(Js, J, p, dq) @ dq
+
+
+def _world_dot(Js: np.ndarray, J: np.ndarray, p: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """``J̇`` from the spatial columns ``Js``, ``J = _world(Js, p)`` and ``q̇`` (see
+    :func:`world_jacobian_dot`)."""
     V = np.cumsum(Js * dq, axis=1) - Js * dq  # V[:, i] = Σ_{j<i} ξ'ⱼ q̇ⱼ
     dJs = _brackets(V, Js)
-    dp = _world(Js, p)[:3] @ dq
+    dp = J[:3] @ dq
     dv = dJs[:3] - _cross(dp[:, None], Js[3:]) - _cross(p[:, None], dJs[3:])
     return np.concatenate((dv, dJs[3:]))
 
@@ -370,7 +410,7 @@ def analytic_jacobian(pm: PoEModel, q: object) -> np.ndarray:
 
 def extract(
     model: Any,
-    tool_frame: str = "gripper_tip",
+    tool_frame: str = TOOL_FRAME,
     q_ref: object = None,
     base_frame: str | None = None,
 ) -> PoEModel:

@@ -81,7 +81,7 @@ def _mat(x: object, shape: tuple[int, int], name: str, unit: str) -> np.ndarray:
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a × b of 3-vectors (np.cross is ~20x slower on single vectors)."""
+    """a × b of 3-vectors, written out (np.cross has a large overhead on single vectors)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 

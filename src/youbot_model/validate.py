@@ -22,6 +22,18 @@ from youbot_model.conventions import ARM_JOINTS, from_thesis, to_thesis
 from youbot_model.exceptions import ParameterError, UnknownNameError
 from youbot_model.params import check_inertia
 
+__all__ = [
+    "THESIS_EQ66_NM",
+    "THESIS_HARDWARE_NM",
+    "Check",
+    "GravityFit",
+    "gravity_basis",
+    "gravity_coefficients",
+    "physical_consistency_check",
+    "random_states",
+    "validate_model",
+]
+
 
 class Check(NamedTuple):
     """One row of the validation table.
@@ -204,16 +216,18 @@ def gravity_coefficients(model: pin.Model, n_samples: int = 60, seed: int = 0) -
     idx = [model.joints[model.getJointId(n)].idx_v for n in ARM_JOINTS]
     pitch, others = idx[1:4], [i for i in range(model.nv) if i not in idx[1:4]]
     rng = np.random.default_rng(seed)
-    Phi, G, other = [], [], 0.0
+    phi_rows: list[np.ndarray] = []
+    g_rows: list[np.ndarray] = []
+    other = 0.0
     for _ in range(n_samples):
         q = pin.neutral(model) + rng.uniform(-1.0, 1.0, model.nq)
         theta = rng.uniform(-np.pi, np.pi, 5)
         q[idx] = from_thesis(theta)
         g = pin.computeGeneralizedGravity(model, data, q)
-        Phi.append(gravity_basis(to_thesis(q[idx])))
-        G.append(g[pitch])
+        phi_rows.append(gravity_basis(to_thesis(q[idx])))
+        g_rows.append(g[pitch])
         other = max(other, float(np.abs(g[others]).max()))
-    Phi, G = np.array(Phi), np.array(G)
+    Phi, G = np.array(phi_rows), np.array(g_rows)
     W, *_ = np.linalg.lstsq(Phi, G, rcond=None)
     return GravityFit(W.T, float(np.abs(Phi @ W - G).max()), other)
 

@@ -14,6 +14,8 @@ import numpy as np
 
 from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError
 
+__all__ = ["as_float_vector", "as_matrix", "as_positive", "as_seed", "as_vector", "is_integer", "is_real"]
+
 
 def as_float_vector(x: object, n: int, name: str, unit: str = "") -> np.ndarray:
     """Return ``x`` as a float64 vector of length ``n``, NaN and infinity allowed (for callers
@@ -89,7 +91,8 @@ def is_integer(x: object) -> bool:
 def as_seed(x: object, name: str = "seed") -> int:
     """Return ``x`` as a seed of ``numpy.random.default_rng``: an integer >= 0 (``int`` or a
     numpy integer; not a bool, a float such as 1.5 or a string), or raise :class:`OptionError`."""
-    if not is_integer(x) or x < 0:
+    # the isinstance check is is_integer's own first test, spelled out so that it narrows ``x``
+    if not (isinstance(x, numbers.Integral) and is_integer(x)) or x < 0:
         raise OptionError(f"{name}: expected an integer >= 0, got {x!r}")
     return int(x)
 

@@ -18,13 +18,30 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-from control.apps import demo, generate_urdf, info, play, plot, simulate, validate
+from control.apps import (
+    acceptance,
+    bench,
+    demo,
+    docs,
+    faults,
+    generate_urdf,
+    identify,
+    info,
+    nn_acceptance,
+    play,
+    plot,
+    simulate,
+    sweep,
+    teach,
+    validate,
+)
 from control.apps.parser import USER_ERRORS, ToolParser, report_user_error
 
 __all__ = ["COMMANDS", "TOOL_FILES", "build_parser", "command", "main", "run_tool"]
 
 #: The command table, in the order ``youbot --help`` lists it.
-COMMANDS: tuple[ModuleType, ...] = (validate, info, simulate, play, plot, demo, generate_urdf)
+COMMANDS: tuple[ModuleType, ...] = (validate, info, simulate, play, plot, demo, bench, sweep, faults, teach,
+                                    identify, acceptance, nn_acceptance, generate_urdf, docs)
 
 #: ``tools/<file>.py`` → subcommand, where the two names differ.
 TOOL_FILES: dict[str, str] = {
@@ -36,15 +53,6 @@ TOOL_FILES: dict[str, str] = {
     "generate_urdf": "generate-urdf",
     "update_docs": "docs",
 }
-
-# Commands not yet moved to the protocol above: handed their argv whole.
-_PASSTHROUGH = {
-    "bench": "control.experiments.bench",
-    "sweep": "control.experiments.sweep",
-    "faults": "control.experiments.faults",
-    "teach": "control.experiments.teach",
-}
-
 
 def command(name: str) -> ModuleType:
     """The command module named ``name`` (e.g. ``"validate"``).
@@ -66,20 +74,16 @@ def build_parser() -> ToolParser:
         p = sub.add_parser(c.NAME, help=c.HELP, description=(c.__doc__ or c.HELP).split("\n\n")[0],
                            formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
         c.add_arguments(p)
-        p.set_defaults(run=c.run)
-    for name in _PASSTHROUGH:
-        sub.add_parser(name, help=f"(`youbot {name} --help`)", add_help=False)
+        p.set_defaults(run=c.run, parser=p)
     return ap
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``youbot`` console script; returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] and argv[0] in _PASSTHROUGH:
-        import importlib
-
-        return int(importlib.import_module(_PASSTHROUGH[argv[0]]).main(argv[1:]))
-    args = build_parser().parse_args(argv)
+    args, extra = build_parser().parse_known_args(argv)
+    if extra:  # reported by the subcommand's parser, so that the line names `youbot NAME`
+        args.parser.error(f"unrecognized arguments: {' '.join(extra)}")
     try:
         return int(args.run(args))
     except USER_ERRORS as exc:  # e.g. a bad parameter file, --json into a missing directory

@@ -1,38 +1,34 @@
 """``youbot simulate``: run a named scenario of the thesis, closed loop or kinematic.
 
-The closed-loop scenarios (:data:`control.experiments.scenarios.SCENARIOS`) run a controller on a
-plant and print their metrics; ``--out DIR`` writes ``log.npz`` and ``result.json``, ``--html``
-the meshcat playback and ``--plots`` the figures.  Exit status 0 when the run was stable, 1 when
-not, 2 for a user error.
+Every scenario of :data:`control.experiments.scenarios.REGISTRY` can be run.  The closed-loop
+ones run a controller on a plant, the kinematic ones the Jacobian guidance on ideal double
+integrators (thesis eq. 23; of the options only ``--period``, ``--revolutions``, ``--out``,
+``--html`` and ``--plots`` apply to them); both print their metrics.  ``--out DIR`` writes
+``log.npz`` and ``result.json``, ``--html`` the meshcat playback and ``--plots`` the figures.
+Exit status 0 when the run was stable, 1 when not, 2 for a user error.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from control.apps.parser import non_negative_float, non_negative_int, positive_float, positive_int
-from control.experiments.scenarios import CONTROLLERS, PLANTS, SCENARIOS
-from control.sim.logs import jsonable
+from control.experiments.scenarios import CONTROLLERS, REGISTRY
+from control.sim.plants import KINDS
 
-__all__ = ["HELP", "KINEMATIC", "NAME", "add_arguments", "print_metrics", "run"]
+__all__ = ["HELP", "NAME", "add_arguments", "print_metrics", "run"]
 
 NAME = "simulate"
 HELP = "run a named scenario of the thesis (closed loop or kinematic)"
 
-#: Purely kinematic scenarios (joints as double integrators, thesis eq. 23).
-KINEMATIC = ("kinematic-circle", "capture-line", "freedoms-pose")
-
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of ``youbot simulate``."""
-    names = [*SCENARIOS, *KINEMATIC]
+    names = list(REGISTRY)
     p.add_argument("scenario", choices=names, metavar="SCENARIO", help=", ".join(names))
-    p.add_argument("--plant", choices=PLANTS, default="pinocchio")
+    p.add_argument("--plant", choices=KINDS, default="pinocchio")
     p.add_argument("--controller", choices=CONTROLLERS, help="default: the scenario's")
     p.add_argument("--period", type=positive_float, default=1e-3, help="control period [s]")
     p.add_argument("--jitter", type=non_negative_float, default=0.0, help="period jitter half-width [s]")
@@ -52,39 +48,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "plant (F_s = 1.5 F_c, v_s = 0.05 rad/s); MuJoCo's friction loss is true stiction")
 
 
-def _run_kinematic(args: argparse.Namespace) -> Any:
-    from control.experiments import kinematic
-
-    if args.scenario == "kinematic-circle":
-        return kinematic.kinematic_circle(revolutions=args.revolutions, dt=args.period)
-    if args.scenario == "capture-line":
-        return kinematic.object_capture_line(dt=args.period)
-    return kinematic.freedoms_pose_tracking(dt=args.period)
-
-
 def run(args: argparse.Namespace) -> int:
     """Run the scenario, print its metrics, write the requested outputs."""
     from control.experiments import scenarios
 
-    out = Path(args.out) if args.out else None
-    if args.scenario in KINEMATIC:
-        res = _run_kinematic(args)
-        metrics = {**res.metrics, "scenario": args.scenario}
-        if out is not None:
-            out.mkdir(parents=True, exist_ok=True)
-            np.savez_compressed(out / "log.npz", **res.log)
-            (out / "result.json").write_text(json.dumps(jsonable(metrics), indent=1) + "\n")
-    else:
-        res = scenarios.run_scenario(
-            args.scenario, plant=args.plant, controller=args.controller, period=args.period,
-            jitter=args.jitter, duration=args.duration, perturb=args.perturb, seed=args.seed,
-            out=out, params=args.params, observer=True if args.observer else None,
-            rich_friction=args.rich_friction,
-        )  # fmt: skip
-        metrics = res.metrics
+    res = scenarios.run_scenario(
+        args.scenario, plant=args.plant, controller=args.controller, period=args.period,
+        jitter=args.jitter, duration=args.duration, perturb=args.perturb, seed=args.seed,
+        out=Path(args.out) if args.out else None, params=args.params,
+        observer=True if args.observer else None, rich_friction=args.rich_friction,
+        revolutions=args.revolutions,
+    )  # fmt: skip
+    metrics = res.metrics
     print_metrics(metrics)
     if args.html or args.plots:
-        _artefacts(type(res)(res.log, metrics), args)
+        _artefacts(res, args)
     return 0 if metrics.get("stable", True) else 1
 
 

@@ -14,6 +14,8 @@ import argparse
 import json
 from pathlib import Path
 
+import pinocchio as pin
+
 import youbot_model as ym
 from control.apps.parser import non_negative_int, positive_int
 from control.sim.logs import jsonable
@@ -37,7 +39,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", help="also write the results to this JSON file")
 
 
-def _targets(args: argparse.Namespace) -> list[tuple[str, object, str, bool]]:
+def _targets(args: argparse.Namespace) -> list[tuple[str, pin.RobotWrapper, str, bool]]:
     """(label, robot, tool frame, is_youbot) for each model to validate."""
     if args.urdf:
         robot = ym.load_urdf(args.urdf, fixed_joints=tuple(args.lock), geometry=False,

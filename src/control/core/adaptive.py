@@ -76,121 +76,26 @@ the effort limits and both updates skip the joints that saturated (no wind-up).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 import pinocchio as pin
 
 from control.core import fastpath
+from control.core.adaptive_options import STRUCTURES, SUBNETS, AdaptiveOptions
 from control.core.controller import StepInfo, TorqueController
 from control.core.gains import SHAPINGS, GainDesign, adaptation_gains, design_gains, parameter_scales
 from youbot_model import dynamics
 from youbot_model.exceptions import OptionError, ShapeError, UnknownNameError
 from youbot_model.validation import as_seed, is_integer, is_real
 
-STRUCTURES = ("shared", "subnets")
+__all__ = ["STRUCTURES", "SUBNETS", "SUBNET_TORQUES", "SUBNET_TORQUES_NN", "AdaptiveController",
+           "AdaptiveOptions"]  # fmt: skip
+
 _isfinite = math.isfinite
-SUBNETS = ("inertia", "coriolis", "gravity", "friction")
 #: the rows of :meth:`AdaptiveController.last_subnet_torques` (the keys of ``info.subnets``)
 SUBNET_TORQUES = (*SUBNETS, "feedback")
 #: the same with the learned residual subnet (``nn_hidden > 0``)
 SUBNET_TORQUES_NN = (*SUBNET_TORQUES, "nn")
-
-
-@dataclass(frozen=True)
-class AdaptiveOptions:
-    """Options of :class:`AdaptiveController` (all SI).
-
-    Attributes:
-        period: nominal control period T [s] for the gain design (the call's dt is used to
-            integrate the update).
-        bandwidth: ω [rad/s] of the joint error dynamics (Λ, K_v from :func:`design_gains`).
-        zeta: damping ratio (≥ 1).
-        structure: ``"shared"`` or ``"subnets"`` (see the module docstring).
-        gamma: adaptation gain of the inertial parameters [1/(N·m·rad)·(unit of s)² ...]:
-            Γ = gamma·diag(s²).
-        gamma_friction: adaptation gain of the friction weights, Γ_F = gamma_friction·diag(s_F²).
-        kappa: e-modification coefficient κ (thesis App. B: "typ k=1e-08", the default).  The
-            term pulls every weight towards zero, the unidentifiable ones too (e.g. the mass of
-            link 1, which turns about a vertical axis), so a large κ makes the estimate drift
-            where the torque does not see it; boundedness comes from the projection.
-        coulomb_width: w [rad/s] of the smoothed Coulomb sign tanh(q̇_d / w).
-        projection: half-width of the weight box in units of the parameter scale (None: off).
-        adapt: integrate the update (False: the same controller with frozen weights).
-        friction_init: ``"zero"`` (friction unknown) or ``"nominal"`` (the model's damping and
-            Coulomb coefficients).
-        record_subnets: compute the per-subnet torques every step (two more regressor calls
-            for the shared structure).
-        friction_scale: typical size of a viscous [N·m·s/rad] and a Coulomb [N·m] coefficient,
-            scaling Γ_F and the friction box (not the true values, which the controller does
-            not know).
-        adaptation_time: τ_a [s]: no weight may adapt faster than this (Γ capped per parameter
-            by the inertia it acts on, :func:`control.core.gains.adaptation_gains`).
-        shaping: ``"inertia"``: K_v = k M̂(q) (the default); ``"diagonal"``: K_v = k diag(M̂(q)),
-            joint by joint — the usual tuning, for comparison (it loses stability at several
-            times lower bandwidths on the youBot's coupled wrist, :mod:`control.core.gains`);
-            ``"constant"``: K_v = k diag(M̂(q₀)) fixed, tuned once at the first measured
-            configuration q₀ (independent-joint PD with constant gains).  The two joint-by-joint
-            shapings run on the Python code.
-        fast: run the step in the compiled kernel (:mod:`control.core.fastpath`) when it is
-            available and implements the model's joints (the same arithmetic; False: the
-            Python code, for comparison and debugging).
-        nn_hidden: hidden units L of the learned residual subnet (0: off; see the module
-            docstring).
-        nn_gain_w: F, adaptation gain of the output weights Ŵ [N·m / (kg·m²·rad)]: Ŵ_j
-            changes by F·S_j·σ·r_j [N·m/s] (S_j [kg·m²], σ ∈ (0, 1), r_j [rad/s]).
-        nn_gain_v: G, adaptation gain of the hidden weights V̂ [1/(N·m·rad)]: V̂ changes by
-            G·x̄·(σ′ᵀŴr) [1/s].
-        nn_kappa: e-modification coefficient κ_NN, the paper's one κ for both layers (unit-free
-            there; here [1/(N·m)] against Ŵ and [N·m] against V̂).
-        (The defaults of the ``nn_*`` options are the values tuned for ``frantic`` with ±50 %
-        parameter error and the rich friction, README "Learned residual subnet".)
-        nn_init_std: standard deviation of the initial hidden weights V̂ (dimensionless: the
-            inputs are normalised).
-        nn_seed: seed of the initial V̂.
-        nn_velocity_scale: velocity normalisation s_v [rad/s] of q̇ and q̇_d (None: the model's
-            velocity limits).
-        nn_accel_scale: acceleration normalisation [rad/s²] of q̈_d.
-        nn_damping_time: T_d [s] of the output scaling S = diag M̂(q_c) + T_d·diag(d) (d the
-            model's viscous coefficients [N·m·s/rad]): the joint's impedance over T_d, so that a
-            damping-dominated joint (the wrist: d/M₅₅ ≈ 2.6e3 s⁻¹) learns as fast as an
-            inertia-dominated one (0: S = diag M̂(q_c)).
-        nn_squash: the velocity inputs enter as tanh(q̇ / s_v), tanh(q̇_d / s_v) (bounded,
-            one-to-one, finest near rest, where friction changes fastest) instead of q̇ / s_v.
-        nn_bound: bound of the NN torque per joint as a fraction of its effort limit (None:
-            no projection of Ŵ).
-        nn_v_bound: bound of ‖V̂‖_F (None: no projection of V̂).
-    """
-
-    period: float = 1e-3
-    bandwidth: float = 150.0
-    zeta: float = 1.0
-    structure: Literal["shared", "subnets"] = "shared"
-    gamma: float = 200.0
-    gamma_friction: float = 200.0
-    kappa: float = 1e-8
-    coulomb_width: float = 0.005
-    projection: float | None = 2.0
-    adapt: bool = True
-    friction_init: Literal["zero", "nominal"] = "zero"
-    record_subnets: bool = True
-    friction_scale: tuple[float, float] = (1.0, 1.0)
-    adaptation_time: float = 0.01
-    shaping: Literal["inertia", "diagonal", "constant"] = "inertia"
-    fast: bool = True
-    nn_hidden: int = 0
-    nn_gain_w: float = 5000.0
-    nn_gain_v: float = 300.0
-    nn_kappa: float = 0.01
-    nn_init_std: float = 1.0
-    nn_seed: int = 0
-    nn_velocity_scale: float | None = 0.05
-    nn_accel_scale: float = 3.0
-    nn_squash: bool = True
-    nn_damping_time: float = 0.01
-    nn_bound: float | None = 0.5
-    nn_v_bound: float | None = 100.0
 
 
 class AdaptiveController(TorqueController):
@@ -315,7 +220,7 @@ class AdaptiveController(TorqueController):
         self.nn_scale = np.concatenate([q_s, v_s, q_s, v_s, a_s])
         self._nn_inv_scale = 1.0 / self.nn_scale
         M_c = pin.crba(self._gain_model, self._gain_data, np.clip(q_c, lo, hi) if finite.all() else q_c)
-        M_c = np.triu(M_c) + np.triu(M_c, 1).T
+        M_c = dynamics.symmetrised(M_c)
         #: S = diag M̂(q_c) + T_d·diag(d) [kg·m²] (T_d = nn_damping_time [s], d the model's viscous
         #: coefficients [N·m·s/rad]), the output scaling of the Ŵ law (module docstring)
         damping = np.asarray(self._gain_model.damping, dtype=np.float64)
@@ -434,12 +339,50 @@ class AdaptiveController(TorqueController):
                                     np.zeros(0) if self._nn_w_bound is None else self._nn_w_bound,
                                     float(opt.nn_v_bound or 0.0), self._nn_squash, self.nn_W,
                                     self.nn_V)  # fmt: skip
-            self._out_shape = (self._kernel.rows, n)
 
     @property
     def compiled(self) -> bool:
         """Whether :meth:`torque` runs in the compiled kernel (:mod:`control.core.fastpath`)."""
         return self._kernel is not None
+
+    @property
+    def kernel(self) -> object | None:
+        """The compiled ``AdaptiveKernel`` of :meth:`torque` (None: the Python code runs), for a
+        caller that runs it itself (:class:`control.core.loop.CartesianLoop`; then
+        :meth:`record_kernel_step`)."""
+        return self._kernel
+
+    @property
+    def kernel_output_shape(self) -> tuple[int, int]:
+        """Shape ``(rows, nv)`` of the array the compiled kernel writes a step into (rows
+        ``fastpath.ROW_*``: e, ė, r, τ, demand, saturated, then the per-part torques)."""
+        return (self._kernel.rows, self.nv)
+
+    def record_kernel_step(self, flags: int, out: np.ndarray) -> np.ndarray:
+        """Book a step of the compiled kernel (run by :meth:`torque`, or by the caller on
+        :attr:`kernel`) that succeeded: :attr:`info` and :meth:`last_subnet_torques` are then
+        read from ``out`` (:attr:`kernel_output_shape`); ``flags``: the kernel's returned flags
+        (``fastpath.A_SATURATED``).  Returns the torque [N·m] (a row of ``out``)."""
+        self._any_saturated = bool(flags & fastpath.A_SATURATED)
+        self._rows = out
+        return out[fastpath.ROW_TAU]
+
+    @property
+    def gamma_vector(self) -> np.ndarray:
+        """Γ of thesis eq. (57), the diagonal adaptation gains over :attr:`weights_vector` (a copy):
+        :attr:`adaptation` ``.inertial`` once per inertial weight block, then ``.friction``."""
+        return self._gamma.copy()
+
+    @property
+    def weight_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The box ``(lo, hi)`` of the weight projection over :attr:`weights_vector` (copies;
+        ``∓inf`` with ``projection=None``), in the units of the weights."""
+        return self._lo.copy(), self._hi.copy()
+
+    @property
+    def initial_weights(self) -> np.ndarray:
+        """The weights :meth:`reset` restores (those of ``init``), over :attr:`weights_vector`."""
+        return self._w0.copy()
 
     def reset(self) -> None:
         """Restore the initial weights (and, for "constant" shaping, tune again at the next step)."""
@@ -482,7 +425,7 @@ class AdaptiveController(TorqueController):
             return np.diag(self._kv_fixed)
         M = pin.crba(self._gain_model, self._gain_data, q)
         if not self._crba_full:
-            M = np.triu(M) + np.triu(M, 1).T
+            M = dynamics.symmetrised(M)
         if self._diagonal:
             M = np.diag(np.diag(M))
             if fix and self.options.shaping == "constant":
@@ -502,7 +445,7 @@ class AdaptiveController(TorqueController):
             (nv,) torque, finite and within the effort limits.
         """
         if self._kernel is not None:  # it checks the values itself: only convert what is not an array
-            if not self._loop_arrays(q, dq, q_d, dq_d, ddq_d, dt):
+            if not self.is_loop_call(q, dq, q_d, dq_d, ddq_d, dt):
                 q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)
             return self._torque_compiled(q, dq, q_d, dq_d, ddq_d, dt)
         q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)
@@ -523,11 +466,12 @@ class AdaptiveController(TorqueController):
         self._Y_F_coulomb[:] = sb
         w, p = self.weights_vector, self._np
         if self._fast:  # shared weights, no subnet torques: the two-call regressor
-            Ys: tuple[np.ndarray, ...] = (dynamics._slotine_li(self.model, self.data, q, dq, dq_r, ddq_r),)
+            Y = dynamics.slotine_li_regressor_unchecked(self.model, self.data, q, dq, dq_r, ddq_r)
+            Ys: tuple[np.ndarray, ...] = (Y,)
             tau_model = Ys[0] @ w[:p]
             parts = None
         else:
-            parts = dynamics._slotine_li_parts(self.model, self.data, q, dq, dq_r, ddq_r)
+            parts = dynamics.slotine_li_regressor_parts_unchecked(self.model, self.data, q, dq, dq_r, ddq_r)
             if self._shared:
                 Y_M, Y_C, Y_G = parts
                 Ys = (Y_M + Y_C + Y_G,)
@@ -564,24 +508,26 @@ class AdaptiveController(TorqueController):
         non-finite inputs and demands before it updates anything; the checks here then name the
         culprit.  :attr:`info` is built from the kernel's rows (e, ė, r, τ, demand, saturated,
         then the subnet torques) when it is read."""
-        out = np.empty(self._out_shape)
+        out = np.empty(self.kernel_output_shape)
         flags = self._kernel.step(q, dq, q_d, dq_d, ddq_d, dt, self.weights_vector, out)
-        if flags & 1:
+        if flags & fastpath.A_NONFINITE:
             q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)  # raises for inputs
             self._finite_or_raise(np.full(self.nv, np.nan), (q, "q"), (dq, "dq"), (q_d, "q_d"),
                                   (dq_d, "dq_d"), (ddq_d, "ddq_d"))  # fmt: skip
-        self._any_saturated = flags & 2
-        self._rows = out
-        return out[3]
+        return self.record_kernel_step(flags, out)
 
     @property
     def info(self) -> StepInfo | None:
         """What the last :meth:`torque` call computed (:class:`~control.core.controller.StepInfo`)."""
         out = self._rows
         if out is not None:
-            e, de, r, tau, demand, sat, *parts = out
-            subnets = dict(zip(self.subnet_names, parts, strict=True)) if parts else None
-            self._info = StepInfo(e, de, r, tau, demand, sat != 0.0, subnets)
+            fp = fastpath
+            rows = (fp.ROW_INERTIA, fp.ROW_CORIOLIS, fp.ROW_GRAVITY, fp.ROW_FRICTION, fp.ROW_FEEDBACK,
+                    fp.ROW_NN)  # in the order of subnet_names
+            subnets = ({name: out[i] for name, i in zip(self.subnet_names, rows, strict=False)}
+                       if len(out) > fp.ROWS_PLAIN else None)  # fmt: skip
+            self._info = StepInfo(out[fp.ROW_E], out[fp.ROW_DE], out[fp.ROW_R], out[fp.ROW_TAU],
+                                  out[fp.ROW_DEMAND], out[fp.ROW_SATURATED] != 0.0, subnets)  # fmt: skip
             self._rows = None
         return self._info
 
@@ -598,8 +544,8 @@ class AdaptiveController(TorqueController):
         if not self.options.record_subnets:
             return None
         out = self._rows
-        if out is not None:
-            return out[6:]
+        if out is not None:  # the per-part rows follow each other in the order of subnet_names
+            return out[fastpath.ROW_INERTIA:fastpath.ROW_INERTIA + len(self.subnet_names)]
         sub = self._info.subnets if self._info is not None else None
         return None if sub is None else np.array([sub[k] for k in self.subnet_names])
 

@@ -16,11 +16,10 @@ import numpy as np
 import pinocchio as pin
 
 from control.core.controller import StepInfo, TorqueController
+from youbot_model.dynamics import symmetrised
 from youbot_model.validation import as_positive
 
-
-def _full(M: np.ndarray) -> np.ndarray:
-    return np.triu(M) + np.triu(M, 1).T
+__all__ = ["ComputedTorque", "GravityCompensation", "PDGravity"]
 
 
 class GravityCompensation(TorqueController):
@@ -72,7 +71,7 @@ class PDGravity(TorqueController):
     def torque(self, q, dq, q_d, dq_d, ddq_d, dt) -> np.ndarray:
         q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)
         w, z = self.bandwidth, self.zeta
-        M = _full(pin.crba(self.model, self.data, q))
+        M = symmetrised(pin.crba(self.model, self.data, q))
         g = pin.computeGeneralizedGravity(self.model, self.data, q)
         e, de = q_d - q, dq_d - dq
         fb = M @ (w * w * e + 2 * z * w * de)

@@ -24,6 +24,8 @@ import pinocchio as pin
 from youbot_model.exceptions import NonFiniteError, OptionError
 from youbot_model.validation import as_float_vector, as_vector
 
+__all__ = ["PERIOD_RANGE", "StepInfo", "TorqueController", "check_period"]
+
 #: Control periods outside this range [s] are refused as implausible (units mistake).
 PERIOD_RANGE = (1e-5, 0.1)
 
@@ -91,7 +93,7 @@ class TorqueController:
         non-finite (a non-finite joint angle does not always reach Pinocchio's outputs, so the
         inputs themselves are checked).
         """
-        if self._loop_arrays(q, dq, q_d, dq_d, ddq_d, dt) and _isfinite(
+        if self.is_loop_call(q, dq, q_d, dq_d, ddq_d, dt) and _isfinite(
                 sum(q.tolist()) + sum(dq.tolist()) + sum(q_d.tolist()) + sum(dq_d.tolist())
                 + sum(ddq_d.tolist())):  # fmt: skip
             return q, dq, q_d, dq_d, ddq_d  # the loop's case: one Python sum, no numpy call
@@ -109,9 +111,11 @@ class TorqueController:
         check_period(dt)
         return tuple(out)
 
-    def _loop_arrays(self, q, dq, q_d, dq_d, ddq_d, dt) -> bool:
-        """Whether the arguments are what a loop passes: float64 arrays of shape (nv,) and a float
-        period in :data:`PERIOD_RANGE` (their values are checked by the compiled kernels)."""
+    def is_loop_call(self, q, dq, q_d, dq_d, ddq_d, dt) -> bool:
+        """Whether the arguments of a :meth:`torque` call are what a loop passes: float64 numpy
+        arrays of shape (nv,) and a Python float period in :data:`PERIOD_RANGE` [s].  Only their
+        types and shapes are looked at, not their values (the compiled kernels check those), so
+        such arguments can go to a kernel without conversion."""
         shape = self._shape
         return (type(q) is type(dq) is type(q_d) is type(dq_d) is type(ddq_d) is _NDARRAY
                 and q.shape == dq.shape == q_d.shape == dq_d.shape == ddq_d.shape == shape

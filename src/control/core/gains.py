@@ -32,6 +32,20 @@ from youbot_model import dynamics
 from youbot_model.exceptions import OptionError
 from youbot_model.validation import as_positive
 
+__all__ = [
+    "SHAPINGS",
+    "AdaptationGains",
+    "GainDesign",
+    "adaptation_gains",
+    "design_gains",
+    "diagonal_mode_spread",
+    "gain_margin",
+    "parameter_scales",
+    "sampled_error_matrix",
+    "spectral_radius",
+    "split_bandwidth",
+]
+
 #: Shapes of the feedback matrices: k M̂(q), k diag M̂(q), k diag M̂(q₀) (fixed).
 SHAPINGS = ("inertia", "diagonal", "constant")
 
@@ -117,7 +131,7 @@ def diagonal_mode_spread(model: pin.Model, n_samples: int = 64, seed: int = 0,
     worst = 1.0
     for _ in range(n_samples):
         M = pin.crba(model, data, rng.uniform(lo, hi))
-        M = np.triu(M) + np.triu(M, 1).T
+        M = dynamics.symmetrised(M)
         d = np.sqrt(np.diag(M)) if d0 is None else d0
         worst = max(worst, float(np.linalg.eigvalsh((M / d[:, None]) / d[None, :]).min() ** -1))
     return worst
@@ -167,12 +181,24 @@ def design_gains(
         spread = diagonal_mode_spread(model, q0=pin.neutral(model) if shaping == "constant" else None)
     lam, k = split_bandwidth(w, z)
     rho = spectral_radius(lam, k * spread, T, delay_steps)
-    return GainDesign(w, z, T, lam, k, delay_steps, rho, _gain_margin(lam, k * spread, T, delay_steps),
+    return GainDesign(w, z, T, lam, k, delay_steps, rho, gain_margin(lam, k * spread, T, delay_steps),
                       spread)  # fmt: skip
 
 
-def _gain_margin(lam: float, k: float, period: float, delay_steps: int) -> float:
-    """Largest s with ρ(sλ, sk) < 1, by bisection (0 if unstable already)."""
+def gain_margin(lam: float, k: float, period: float, delay_steps: int) -> float:
+    """The factor by which both gains may grow before the sampled loop loses stability.
+
+    The largest s with ρ(sλ, sk) < 1 (:func:`spectral_radius`), by bisection to rounding (0 if
+    the loop is unstable already; capped at about 1e6).
+
+    Args:
+        lam: λ [1/s]; k: k [1/s] (times the mode spread, for joint-by-joint shaping).
+        period: control period T [s].
+        delay_steps: 0 or 1 (see :func:`sampled_error_matrix`).
+
+    Returns:
+        s [1].
+    """
     if spectral_radius(lam, k, period, delay_steps) >= 1.0:
         return 0.0
     lo, hi = 1.0, 2.0

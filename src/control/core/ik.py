@@ -13,6 +13,8 @@ import pinocchio as pin
 import youbot_model as ym
 from youbot_model.validation import as_vector
 
+__all__ = ["solve_pose"]
+
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
@@ -45,7 +47,7 @@ def solve_pose(
     Returns:
         ``(q, error)``: the configuration (nq,) and the final error norm [m, rad].
     """
-    m = getattr(model, "model", model)
+    m: pin.Model = getattr(model, "model", model)
     d = m.createData()
     fid = m.getFrameId(tool_frame)
     q = as_vector(q_guess, m.nq, "q_guess", "rad").copy()

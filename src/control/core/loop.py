@@ -11,7 +11,8 @@ give the torque of :class:`~control.core.adaptive.AdaptiveController` (thesis eq
 
 ``step`` is exactly ``guidance.update`` followed by ``controller.torque`` (same checks, errors
 and results); when both run compiled (:mod:`control.core.fastpath`) the two kernels are called back
-to back from one Python call, which is what makes the period short (``tools/bench.py``).
+to back from one Python call (``control.core.fastpath``: ``cartesian_step``), for any number of
+joints.
 """
 
 from __future__ import annotations
@@ -20,12 +21,10 @@ import numpy as np
 
 from control.core import fastpath
 from control.core.adaptive import AdaptiveController
-from control.core.guidance import _K_NONFINITE, _K_REDIRECT, GuidanceResult, JacobianGuidance, _sample_fields
+from control.core.guidance import GuidanceResult, JacobianGuidance, sample_fields
 from youbot_model.exceptions import OptionError
 
 __all__ = ["CartesianLoop"]
-
-_GUIDANCE_STOP = _K_NONFINITE | _K_REDIRECT  # the guidance kernel hands over to the Python code
 
 
 class CartesianLoop:
@@ -51,13 +50,14 @@ class CartesianLoop:
         self.guidance, self.controller = guidance, controller
         self._result: GuidanceResult | None = None
         self._raw: tuple | None = None
+        self._info = np.empty(fastpath.INFO_SIZE)  # the guidance kernel's info vector
 
     @property
     def compiled(self) -> bool:
         """Whether :meth:`step` runs both halves in the compiled kernels (not with
         ``on_unreachable="raise"``: the guidance must raise before the controller updates)."""
         g, c = self.guidance, self.controller
-        return g.compiled and c.compiled and g.on_unreachable != "raise" and c.nv <= 8
+        return g.compiled and c.compiled and g.on_unreachable != "raise"
 
     def step(self, q: np.ndarray, dq: np.ndarray, sample, dt: float) -> np.ndarray:
         """The torque [N·m] for the measured joint state and the desired effector state.
@@ -71,20 +71,18 @@ class CartesianLoop:
             (nv,) torque, finite and within the effort limits.
         """
         g, c = self.guidance, self.controller
-        if self.compiled and c._loop_arrays(q, dq, q, dq, dq, dt):  # float64 (nv,) arrays, a float dt
-            p_d, R_d, v_d, w_d, a_d, dw_d = _sample_fields(sample)
-            X, e_x, out = np.empty(g._X_shape), np.empty(6), np.empty(c._out_shape)
-            fl = fastpath.ext.cartesian_step(g._kernel, c._kernel, q, dq, p_d, R_d, v_d, w_d, a_d, dw_d, dt,
-                                             c.weights_vector, X, e_x, g._info, out)  # fmt: skip
-            cfl = fl >> 24
-            if not (fl & _GUIDANCE_STOP or cfl & 1):
-                g._last_compiled = True
-                raw = (fl & 0xFFFFFF, X, e_x, g._info.tolist())
-                unreachable = g._reach_decision(raw[3][3], p_d.tolist())
-                self._raw, self._result = (*raw, unreachable), None
-                c._any_saturated = cfl & 2
-                c._rows = out
-                return out[3]
+        if self.compiled and c.is_loop_call(q, dq, q, dq, dq, dt):  # float64 (nv,) arrays, a float dt
+            fp = fastpath
+            p_d, R_d, v_d, w_d, a_d, dw_d = sample_fields(sample)
+            X, e_x, out = np.empty(g.kernel_output_shape), np.empty(6), np.empty(c.kernel_output_shape)
+            fl = fp.ext.cartesian_step(g.kernel, c.kernel, q, dq, p_d, R_d, v_d, w_d, a_d, dw_d, dt,
+                                       c.weights_vector, X, e_x, self._info, out)  # fmt: skip
+            gfl, cfl = fl & fp.STEP_GUIDANCE_MASK, fl >> fp.STEP_CONTROLLER_SHIFT
+            if not (gfl & (fp.G_NONFINITE | fp.G_REDIRECT) or cfl & fp.A_NONFINITE):
+                info = self._info.tolist()
+                unreachable = g.record_compiled_update(info, p_d.tolist())
+                self._raw, self._result = (gfl, X, e_x, info, unreachable), None
+                return c.record_kernel_step(cfl, out)
         # the Python composition: also names the culprit of a non-finite input or sample
         res = g.update(q, dq, sample)
         self._raw, self._result = None, res
@@ -95,6 +93,6 @@ class CartesianLoop:
         """The :class:`~control.core.guidance.GuidanceResult` of the last :meth:`step`."""
         if self._raw is not None:
             fl, X, e_x, info, unreachable = self._raw
-            self._result = self.guidance._result_from_kernel(fl, X, e_x, info, unreachable)
+            self._result = self.guidance.result_from_kernel(fl, X, e_x, info, unreachable)
             self._raw = None
         return self._result

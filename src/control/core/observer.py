@@ -57,6 +57,7 @@ import pinocchio as pin
 
 from control.core.adaptive import AdaptiveController
 from youbot_model import dynamics
+from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import OptionError
 from youbot_model.validation import as_positive, as_vector
 
@@ -299,7 +300,7 @@ class ContactDetector:
         return self.in_contact
 
 
-def tool_force(model: pin.Model, q: object, tau_ext: object, frame: str = "gripper_tip") -> np.ndarray:
+def tool_force(model: pin.Model, q: object, tau_ext: object, frame: str = TOOL_FRAME) -> np.ndarray:
     """The force [N] at the tool point, world axes, that explains ``tau_ext`` [N·m] best:
     ``argmin |J_vᵀ F − τ_ext|`` (a pure force at the tool; module docstring)."""
     m = getattr(model, "model", model)
@@ -314,7 +315,7 @@ def tool_force(model: pin.Model, q: object, tau_ext: object, frame: str = "gripp
 
 class ObserverRun:
     """The observer and the detector attached to a simulation (``on_step``), and the numbers
-    the issue asks for (used by :func:`control.experiments.scenarios.run_scenario` with ``observer=True``).
+    a run reports (used by :func:`control.experiments.scenarios.run_scenario` with ``observer=True``).
 
     Args:
         controller: the controller of the run (its estimate is the observer's model when it is
@@ -333,7 +334,7 @@ class ObserverRun:
     """
 
     def __init__(self, controller: object, model: pin.Model, disturbances: object, period: float,
-                 frame: str = "gripper_tip", direction_window: float = 0.05, grace: float = 0.1,
+                 frame: str = TOOL_FRAME, direction_window: float = 0.05, grace: float = 0.1,
                  recover: float = 3.0, observer_options: dict | None = None,
                  **detector_options: object):  # fmt: skip
         src = controller if isinstance(controller, AdaptiveController) else model
@@ -373,7 +374,7 @@ class ObserverRun:
     def metrics(self) -> dict[str, object]:
         """``detected``, ``detection_latency_s`` [s], ``direction_error_deg`` (first push; None
         without one), ``false_alarms`` (contacts that start outside every push window and its
-        grace), ``contacts`` (every [start, end] [s]; end None while it lasts), and
+        grace), ``contacts`` (every (start, end) [s]; end None while it lasts), and
         ``force_estimate_N`` (the mean tool force over the direction window, world axes)."""
         t = np.array(self._t)
         c = np.array(self._c, dtype=bool)

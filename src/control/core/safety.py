@@ -1,4 +1,4 @@
-"""The fail-safe wrapper of a torque controller (issue 9): a bad sample, a missed cycle or a bad
+"""The fail-safe wrapper of a torque controller: a bad sample, a missed cycle or a bad
 demand gives a finite torque within the effort limits, or an exception, never anything else;
 every such event is counted and logged with its time.
 
@@ -297,9 +297,25 @@ class SafeController:
                     f"joints {bad} exceed their bound")  # fmt: skip
         return None
 
-    def _reference(self, t: float, q_d, dq_d, ddq_d, dt: float):
-        """(q_d, dq_d, ddq_d) governed inside the limits (module docstring, 3.), or the
-        ``non_finite_reference`` event."""
+    def govern_reference(self, t: float, q_d: np.ndarray, dq_d: np.ndarray, ddq_d: np.ndarray,
+                         dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | SafetyEvent:  # fmt: skip
+        """The reference of one call governed inside the limits (module docstring, 3.).
+
+        What :meth:`torque` does with its reference, on its own (for a planner that wants the
+        governed reference of a whole trajectory: call it period by period, in order, on a
+        fresh controller).  Updates the governor's state and counts the ``reference_clamp``
+        event of the call.
+
+        Args:
+            t: the time of the call [s] (for the event).
+            q_d, dq_d, ddq_d: the desired positions [rad], velocities [rad/s] and accelerations
+                [rad/s²] (float64 (nv,) arrays).
+            dt: the time since the previous call [s].
+
+        Returns:
+            ``(q_d, dq_d, ddq_d)`` governed (the arrays given when no joint is governed, else
+            copies), or the ``non_finite_reference`` :class:`SafetyEvent` (counted).
+        """
         qs, vs = q_d.tolist(), dq_d.tolist()
         if not _isfinite(sum(qs) + sum(vs) + sum(ddq_d.tolist())):
             for name, arr in (("q_d", q_d), ("dq_d", dq_d), ("ddq_d", ddq_d)):
@@ -399,7 +415,7 @@ class SafeController:
             if self.policy == "raise" or self._q_good is None:
                 raise SafetyError(fault)
             bad = fault
-        ref = self._reference(t, q_d, dq_d, ddq_d, dt)  # every call: the governor follows the time
+        ref = self.govern_reference(t, q_d, dq_d, ddq_d, dt)  # every call: the governor follows the time
         if isinstance(ref, SafetyEvent):
             self.reference = None
             bad = bad or self._bad(ref)

@@ -1,4 +1,6 @@
-"""The thesis' named cases as runnable scenarios (chapter 4), and the controllers they use.
+"""The thesis' named cases as runnable scenarios (chapter 4): the one registry of what can be run.
+
+Closed loop (a controller on a plant, :func:`control.sim.simulation.simulate`):
 
 =============  =====  =================================================================
 name           joints what
@@ -17,60 +19,124 @@ yield          6      circle20 pushed 5 cm by a hand, with and without a yieldin
                       (admittance on the observer's force, :mod:`control.experiments.yielding`)
 =============  =====  =================================================================
 
+Kinematic (joints as ideal double integrators driven by thesis eq. (23),
+:mod:`control.experiments.kinematic`):
+
+================  =====  ==============================================================
+name              joints what
+================  =====  ==============================================================
+kinematic-circle  5      the thesis' kinematic demo: a 100 mm circle, tool down — Figs. 4-11..4-15
+capture-line      8      the object capture: the base drives on, the tool holds still in the world
+freedoms-pose     8      a 6-D pose trajectory, the base joints as extra freedoms
+================  =====  ==============================================================
+
+:data:`REGISTRY` holds every scenario, each with its ``kind`` (:data:`CLOSED_LOOP` or
+:data:`KINEMATIC`); :data:`SCENARIOS` and :data:`KINEMATIC_SCENARIOS` are its two parts.
 ``run_scenario("frantic", plant="mujoco", controller="adaptive", perturb=0.5)`` builds the model,
-the plant, the controller and the reference, runs :func:`control.sim.simulation.simulate` and returns
-the :class:`~control.sim.simulation.SimResult` with the scenario's metrics; with ``out=DIR`` it also
-writes ``DIR/log.npz`` and ``DIR/result.json``.
+the plant, the controller and the reference, runs the simulation and returns the
+:class:`~control.sim.simulation.SimResult` with the scenario's metrics; with ``out=DIR`` it also
+writes ``DIR/log.npz`` and ``DIR/result.json``.  A kinematic name runs :func:`run_kinematic`
+(a :class:`~control.experiments.kinematic.KinematicResult`).
+
+The pieces of the scenarios live beside this module and are re-exported here: the references and
+start poses in :mod:`control.experiments.setups`, the controllers by name in
+:mod:`control.experiments.controllers`, the result files in :mod:`control.experiments.results`.
 """
 
 from __future__ import annotations
 
-import json
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 import youbot_model as ym
-from control.core.adaptive import AdaptiveController
-from control.core.baselines import ComputedTorque, GravityCompensation, PDGravity
-from control.core.ik import solve_pose
+from control.core.trajectories import Circle, Line
+from control.experiments import kinematic
+from control.experiments.controllers import CONTROLLERS, NN_OPTIONS, NOMINAL_COULOMB_WIDTH, make_controller
+from control.experiments.kinematic import KinematicResult
+from control.experiments.results import save, write_run
+from control.experiments.setups import (
+    CIRCLE_START_DEG,
+    FRANTIC_CENTER_DEG,
+    FRANTIC_VMAX,
+    MODERATE_CENTER_DEG,
+    MODERATE_VMAX,
+    HeldJoints,
+    Hold,
+    Setup,
+    arm_pose,
+    circle_setup,
+    frantic_reference,
+    moderate_reference,
+    start_on,
+    tool_pose,
+)
+from control.sim.plants import KINDS
 from control.sim.simulation import Disturbance, SimConfig, SimResult, simulate
-from control.core.trajectories import Circle, Excitation, JointSample, Line
-from youbot_model.exceptions import OptionError, UnknownNameError
+from youbot_model.conventions import TOOL_FRAME
+from youbot_model.exceptions import UnknownNameError
 from youbot_model.perturb import perturbed_model
 
-#: The plants' Coulomb laws as a controller "with nominal weights" knows them: the Pinocchio
-#: plant smooths the sign as tanh(q̇ / 1e-3 rad/s) (control.sim.plants default); MuJoCo's friction
-#: loss is a constraint (true stiction), a sign that a width of 1e-4 rad/s approximates.
-NOMINAL_COULOMB_WIDTH = {"pinocchio": 1e-3, "mujoco": 1e-4}
+__all__ = [
+    "CIRCLE_PUSH",
+    "CIRCLE_START_DEG",
+    "CLOSED_LOOP",
+    "CONTROLLERS",
+    "FRANTIC_CENTER_DEG",
+    "FRANTIC_VMAX",
+    "HOLD_PUSH",
+    "KINEMATIC",
+    "KINEMATIC_SCENARIOS",
+    "MODERATE_CENTER_DEG",
+    "MODERATE_VMAX",
+    "NN_OPTIONS",
+    "NOMINAL_COULOMB_WIDTH",
+    "REGISTRY",
+    "SCENARIOS",
+    "TOOL",
+    "HeldJoints",
+    "Hold",
+    "KinematicScenario",
+    "Scenario",
+    "Setup",
+    "arm_pose",
+    "circle_setup",
+    "frantic_reference",
+    "get",
+    "make_controller",
+    "moderate_reference",
+    "run_kinematic",
+    "run_scenario",
+    "save",
+    "start_on",
+    "tool_pose",
+]
 
-CONTROLLERS = ("adaptive", "adaptive-frozen", "adaptive-nn", "pd-gravity", "computed-torque", "gravity")
-#: Options of the learned residual subnet for ``"adaptive-nn"`` (:class:`AdaptiveController`'s
-#: ``nn_*`` options; see the README, "Learned residual subnet").
-NN_OPTIONS: dict[str, Any] = {"nn_hidden": 20}  # the other nn_* options: AdaptiveOptions' defaults
-PLANTS = ("pinocchio", "mujoco")
-TOOL = "gripper_tip"
-
-
-class Setup(NamedTuple):
-    """What a scenario needs besides the controller: reference, start state, loads."""
-
-    reference: Any
-    q0: np.ndarray
-    dq0: np.ndarray
-    cartesian: bool
-    disturbances: tuple[Disturbance, ...] = ()
-    extra_metrics: Callable[[SimResult], dict[str, Any]] | None = None
+#: The tool frame of every scenario (:data:`youbot_model.conventions.TOOL_FRAME`).
+TOOL = TOOL_FRAME
+#: The two kinds of scenario: a controller on a plant, or the guidance on ideal double integrators.
+CLOSED_LOOP, KINEMATIC = "closed-loop", "kinematic"
 
 
 @dataclass(frozen=True)
 class Scenario:
-    """A named case: model variant, defaults, and how to build its :class:`Setup`."""
+    """A named closed-loop case: model variant, defaults, and how to build its :class:`Setup`.
+
+    Attributes:
+        name, description: the scenario's name and one line on it.
+        base: the youBot variant (``"fixed"``, ``"yaw"``, ``"planar"``).
+        duration: simulated time [s]; perturb: the controller's parameter error fraction.
+        controller: the default controller (:data:`CONTROLLERS`).
+        build: the variant's robot → :class:`Setup`.
+        bandwidth: ω [rad/s] of the gain design.
+        runner: a compound scenario (several runs, one result) runs itself: ``runner(plant=,
+            controller=, period=, jitter=, duration=, perturb=, seed=, params=, **sim_options)
+            -> SimResult``.
+    """
 
     name: str
     description: str
@@ -80,58 +146,47 @@ class Scenario:
     controller: str
     build: Callable[[pin.RobotWrapper], Setup] = field(repr=False)
     bandwidth: float = 150.0
-    #: a compound scenario (several runs, one result) runs itself: ``runner(plant=, controller=,
-    #: period=, duration=, perturb=, seed=, params=, **sim_options) -> SimResult``
     runner: Callable[..., SimResult] | None = field(default=None, repr=False)
 
-
-# ------------------------------------------------------------------------------ helpers
-
-
-def _tool(model: pin.Model, q: np.ndarray) -> pin.SE3:
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, q)
-    return data.oMf[model.getFrameId(TOOL)].copy()
+    @property
+    def kind(self) -> str:
+        """:data:`CLOSED_LOOP`."""
+        return CLOSED_LOOP
 
 
-def _arm_pose(model: pin.Model, theta_deg: list[float]) -> np.ndarray:
-    """Full q with the arm at thesis angles [deg] (base joints zero)."""
-    q = pin.neutral(model)
-    idx = [model.joints[model.getJointId(n)].idx_q for n in ym.ARM_JOINTS]
-    q[idx] = ym.from_thesis(np.radians(theta_deg))
-    return q
+@dataclass(frozen=True)
+class KinematicScenario:
+    """A named kinematic case (:mod:`control.experiments.kinematic`).
+
+    Attributes:
+        name, description: the scenario's name and one line on it.
+        base: the youBot variant the run loads.
+        run: ``run(dt=, revolutions=) -> KinematicResult``; ``dt`` the RK4 step = control period
+            [s], ``revolutions`` used by ``kinematic-circle`` only.
+    """
+
+    name: str
+    description: str
+    base: str
+    run: Callable[..., KinematicResult] = field(repr=False)
+
+    @property
+    def kind(self) -> str:
+        """:data:`KINEMATIC`."""
+        return KINEMATIC
 
 
-def _start_on(model: pin.Model, reference: Any, q_seed: np.ndarray) -> np.ndarray:
-    s = reference.sample(0.0)
-    q, err = solve_pose(model, s.p, s.R, q_seed, TOOL)
-    if err > 1e-10:
-        raise OptionError(f"the scenario's start pose is not reachable (IK error {err:.2e})")
-    return q
-
-
-#: Thesis-convention arm angles [deg] of the six-joint circles' start: tool pointing forward and
-#: down, away from any singularity ("the end-effector points arbitrarily away from any axis").
-CIRCLE_START_DEG = [10.0, 30.0, 50.0, 40.0, 20.0]
+# ------------------------------------------------------------------------------ setups
 
 
 def _circle(diameter: float, period: float) -> Callable[[pin.RobotWrapper], Setup]:
-    def build(robot: pin.RobotWrapper) -> Setup:
-        model = robot.model
-        q0 = _arm_pose(model, CIRCLE_START_DEG)
-        T0 = _tool(model, q0)
-        r = diameter / 2
-        ref = Circle(T0.translation - np.array([r, 0.0, 0.0]), r, period, normal=(0, 0, 1), R=T0.rotation,
-                     ramp=1.0, start_direction=(1, 0, 0))  # fmt: skip
-        return Setup(ref, q0, np.zeros(model.nv), True)
-
-    return build
+    return lambda robot: circle_setup(robot, diameter, period)
 
 
 def _line300(robot: pin.RobotWrapper) -> Setup:
     model = robot.model
     q0 = ym.pose("capture_start", model)
-    T0 = _tool(model, q0)
+    T0 = tool_pose(model, q0)
     ref = Line(T0.translation, T0.translation + np.array([-0.3, 0.0, 0.0]), 3.0, R=T0.rotation, t0=0.5)
     return Setup(ref, q0, np.zeros(model.nv), True)
 
@@ -139,78 +194,10 @@ def _line300(robot: pin.RobotWrapper) -> Setup:
 def _flatcircle(robot: pin.RobotWrapper) -> Setup:
     model = robot.model
     q_seed = ym.pose("capture_start", model)
-    down = _tool(model, q_seed).rotation
+    down = tool_pose(model, q_seed).rotation
     ref = Circle([0.21, 0.25, 0.06], 0.05, 4.0, normal=(0, 0, 1), R=down, ramp=1.0,
                  start_direction=(1, 0, 0))  # fmt: skip
-    return Setup(ref, _start_on(model, ref, q_seed), np.zeros(model.nv), True)
-
-
-#: Thesis-convention arm angles [deg] around which the frantic excitation swings: the wrist
-#: near vertical (θ2 + θ3 + θ4 = 20°), so that joint 4's gravity leaves room in its 2 N·m.
-FRANTIC_CENTER_DEG = [0.0, 30.0, 50.0, -60.0, 0.0]
-#: Velocity bounds [rad/s] of the excitation per arm joint: the URDF's viscous friction
-#: (1 N·m·s/rad on joint 4, 0.5 on joint 5) plus 0.5 N·m Coulomb would otherwise exceed the
-#: wrist's 2 N·m and 1 N·m effort limits.  With them the true model needs at most ~91 % of
-#: joint 4's limit and ≤ 83 % elsewhere.
-FRANTIC_VMAX = (1.0, 0.8, 0.8, 0.45, 0.4)
-
-
-def frantic_reference(model: pin.Model, seed: int = 0) -> Excitation:
-    """The excitation of ``frantic``: 5 harmonics of a 10 s period, |q̇| ≤ FRANTIC_VMAX,
-    |q̈| ≤ 3 rad/s², 10 % of each range kept free at both ends (bounds analytic), faded in
-    from rest over 1 s."""
-    q0 = _arm_pose(model, FRANTIC_CENTER_DEG)
-    vmax = np.ones(model.nv)
-    idx = [model.joints[model.getJointId(n)].idx_v for n in ym.ARM_JOINTS]
-    vmax[idx] = FRANTIC_VMAX
-    return Excitation(q0, model.lowerPositionLimit, model.upperPositionLimit, vmax=vmax, amax=3.0,
-                      period=10.0, harmonics=5, seed=seed, margin=0.1, fade=1.0,
-                      fade_mode="warp")  # fmt: skip
-
-
-#: Thesis-convention arm angles [deg] of the ``moderate`` excitation's centre (the fault matrix's
-#: primary task, :mod:`control.experiments.faults`): closer to upright than ``frantic``'s, so that the
-#: shoulder's and elbow's gravity leave room for a 0.5 kg payload.
-MODERATE_CENTER_DEG = [0.0, 10.0, 50.0, -55.0, 0.0]
-#: Velocity bounds [rad/s] of the moderate excitation per arm joint (0: the joint is held at the
-#: centre; arm_joint_5's doubled Coulomb friction alone would equal its 1 N·m limit).
-MODERATE_VMAX = (0.5, 0.3, 0.3, 0.15, 0.0)
-
-
-class HeldJoints:
-    """A joint reference with some joints held at ``q0`` (zero velocity and acceleration)."""
-
-    def __init__(self, reference: Any, joints: list[int]):
-        self.reference, self.joints = reference, list(joints)
-        self.q0 = reference.q0.copy()
-        self.period = reference.period
-
-    def _hold(self, s: JointSample) -> JointSample:
-        q, dq, ddq = s.q.copy(), s.dq.copy(), s.ddq.copy()
-        j = self.joints
-        q[..., j], dq[..., j], ddq[..., j] = self.q0[j], 0.0, 0.0
-        return JointSample(q, dq, ddq)
-
-    def sample(self, t: float) -> JointSample:
-        return self._hold(self.reference.sample(t))
-
-    def sample_many(self, times: object) -> JointSample:
-        return self._hold(self.reference.sample_many(times))
-
-
-def moderate_reference(model: pin.Model, seed: int = 0) -> HeldJoints:
-    """A slower, smaller ``frantic``: the same 5-harmonic, 10 s excitation around
-    :data:`MODERATE_CENTER_DEG` with |q̇| ≤ :data:`MODERATE_VMAX` (≤ 32 % of the URDF's 1.57 rad/s),
-    |q̈| ≤ 1 rad/s², arm_joint_5 held (the primary task of :mod:`control.experiments.faults`)."""
-    q0 = _arm_pose(model, MODERATE_CENTER_DEG)
-    vmax = np.ones(model.nv)
-    idx = [model.joints[model.getJointId(n)].idx_v for n in ym.ARM_JOINTS]
-    held = [i for i, v in zip(idx, MODERATE_VMAX, strict=True) if v == 0.0]
-    vmax[idx] = [v if v > 0 else 1.0 for v in MODERATE_VMAX]
-    ref = Excitation(q0, model.lowerPositionLimit, model.upperPositionLimit, vmax=vmax, amax=1.0,
-                     period=10.0, harmonics=5, seed=seed, margin=0.1, fade=1.0,
-                     fade_mode="warp")  # fmt: skip
-    return HeldJoints(ref, held)
+    return Setup(ref, start_on(model, ref, q_seed), np.zeros(model.nv), True)
 
 
 def _frantic(robot: pin.RobotWrapper) -> Setup:
@@ -218,29 +205,19 @@ def _frantic(robot: pin.RobotWrapper) -> Setup:
     return Setup(ref, ref.q0.copy(), np.zeros(robot.model.nv), False)
 
 
-class _Hold:
-    """A constant joint reference (the gravity-compensated arm has no goal)."""
-
-    def __init__(self, q: np.ndarray):
-        self.q = q.copy()
-
-    def sample(self, t: float) -> JointSample:
-        z = np.zeros_like(self.q)
-        return JointSample(self.q.copy(), z, z.copy())
-
-
+#: The push of the ``hold`` scenario: 5 N sideways at the tool from 1 s to 1.5 s (world axes).
 HOLD_PUSH = Disturbance(1.0, 1.5, wrench=(0.0, 5.0, 0.0, 0.0, 0.0, 0.0), frame=TOOL)
 #: the push of the ``push`` scenario: 5 N at the tool for 0.3 s, sideways and down (world axes)
 CIRCLE_PUSH = Disturbance(5.0, 5.3, wrench=(0.0, 3.0, -4.0, 0.0, 0.0, 0.0), frame=TOOL)
 
 
 def _push(robot: pin.RobotWrapper) -> Setup:
-    return _circle(0.090, 2.5)(robot)._replace(disturbances=(CIRCLE_PUSH,))
+    return circle_setup(robot, 0.090, 2.5)._replace(disturbances=(CIRCLE_PUSH,))
 
 
 def _hold(robot: pin.RobotWrapper) -> Setup:
     model = robot.model
-    q0 = _arm_pose(model, FRANTIC_CENTER_DEG)
+    q0 = arm_pose(model, FRANTIC_CENTER_DEG)
 
     def drift(result: SimResult) -> dict[str, Any]:
         log = result.log
@@ -255,15 +232,15 @@ def _hold(robot: pin.RobotWrapper) -> Setup:
             "max_speed_after_release_m_per_s": float(np.max(speed)),
         }
 
-    return Setup(_Hold(q0), q0, np.zeros(model.nv), False, (HOLD_PUSH,), drift)
+    return Setup(Hold(q0), q0, np.zeros(model.nv), False, (HOLD_PUSH,), drift)
 
 
 def _teach_build(robot: pin.RobotWrapper) -> Setup:
     """``teach``'s start: the arm resting at the teaching pose (the runs: :func:`_teach_run`)."""
     from control.experiments.teach import TEACH_START_DEG
 
-    q0 = _arm_pose(robot.model, list(TEACH_START_DEG))
-    return Setup(_Hold(q0), q0, np.zeros(robot.model.nv), False)
+    q0 = arm_pose(robot.model, list(TEACH_START_DEG))
+    return Setup(Hold(q0), q0, np.zeros(robot.model.nv), False)
 
 
 def _teach_run(**options: Any) -> SimResult:
@@ -276,7 +253,7 @@ def _yield_build(robot: pin.RobotWrapper) -> Setup:
     """``yield``'s goal without the push (the runs: :func:`_yield_run`)."""
     from control.experiments.yielding import YIELD_CIRCLE
 
-    return _circle(*YIELD_CIRCLE)(robot)
+    return circle_setup(robot, *YIELD_CIRCLE)
 
 
 def _yield_run(**options: Any) -> SimResult:
@@ -285,74 +262,98 @@ def _yield_run(**options: Any) -> SimResult:
     return run_yield(**options)
 
 
-SCENARIOS: dict[str, Scenario] = {
-    s.name: s
-    for s in (
-        Scenario("circle20", "6-joint (yaw + arm) 20 mm circle, orientation held, nominal weights",
-                 "yaw", 15.0, 0.0, "adaptive", _circle(0.020, 4.0)),
-        Scenario("circle90", "6-joint 90 mm circle, faster, perturbed weights",
-                 "yaw", 15.0, 0.5, "adaptive", _circle(0.090, 2.5)),
-        Scenario("line300", "5-joint arm, object-capture line 300 mm along -x, tool down",
-                 "fixed", 5.0, 0.5, "adaptive", _line300),
-        Scenario("flatcircle", "5-joint arm, flat circle beside the base, tool down",
-                 "fixed", 13.0, 0.5, "adaptive", _flatcircle),
-        Scenario("frantic", "5-joint arm, joint-space excitation (the hardware demo)",
-                 "fixed", 60.0, 0.5, "adaptive", _frantic),
-        Scenario("hold", "gravity compensation only; a 5 N push at the tool for 0.5 s",
-                 "fixed", 5.0, 0.0, "gravity", _hold),
-        Scenario("push", "circle90 with a 5 N push at the tool for 0.3 s at t = 5 s (observer)",
-                 "yaw", 8.0, 0.5, "adaptive", _push),
-        Scenario("teach", "5-joint arm guided by hand under gravity compensation, recorded, smoothed "
-                 "within the joint limits, replayed by the adaptive controller",
-                 "fixed", 10.0, 0.5, "adaptive", _teach_build, runner=_teach_run),
-        Scenario("yield", "circle20 pushed 5 cm by a hand at t = 5 s, with and without a goal that yields",
-                 "yaw", 7.5, 0.0, "adaptive", _yield_build, runner=_yield_run),
-    )
-}  # fmt: skip
+def _kinematic_circle(dt: float, revolutions: int) -> KinematicResult:
+    return kinematic.kinematic_circle(revolutions=revolutions, dt=dt)
 
 
-# --------------------------------------------------------------------------- controllers
+def _capture_line(dt: float, revolutions: int) -> KinematicResult:
+    return kinematic.object_capture_line(dt=dt)
 
 
-def make_controller(kind: str, model: pin.Model, believed: pin.Model, period: float,
-                    nominal: bool, bandwidth: float = 150.0, plant: str = "pinocchio",
-                    **options: Any):  # fmt: skip
-    """A controller by name (see :data:`CONTROLLERS`).
+def _freedoms_pose(dt: float, revolutions: int) -> KinematicResult:
+    return kinematic.freedoms_pose_tracking(dt=dt)
+
+
+# ------------------------------------------------------------------------------ the registry
+
+
+_CLOSED_LOOP = (
+    Scenario("circle20", "6-joint (yaw + arm) 20 mm circle, orientation held, nominal weights",
+             "yaw", 15.0, 0.0, "adaptive", _circle(0.020, 4.0)),
+    Scenario("circle90", "6-joint 90 mm circle, faster, perturbed weights",
+             "yaw", 15.0, 0.5, "adaptive", _circle(0.090, 2.5)),
+    Scenario("line300", "5-joint arm, object-capture line 300 mm along -x, tool down",
+             "fixed", 5.0, 0.5, "adaptive", _line300),
+    Scenario("flatcircle", "5-joint arm, flat circle beside the base, tool down",
+             "fixed", 13.0, 0.5, "adaptive", _flatcircle),
+    Scenario("frantic", "5-joint arm, joint-space excitation (the hardware demo)",
+             "fixed", 60.0, 0.5, "adaptive", _frantic),
+    Scenario("hold", "gravity compensation only; a 5 N push at the tool for 0.5 s",
+             "fixed", 5.0, 0.0, "gravity", _hold),
+    Scenario("push", "circle90 with a 5 N push at the tool for 0.3 s at t = 5 s (observer)",
+             "yaw", 8.0, 0.5, "adaptive", _push),
+    Scenario("teach", "5-joint arm guided by hand under gravity compensation, recorded, smoothed "
+             "within the joint limits, replayed by the adaptive controller",
+             "fixed", 10.0, 0.5, "adaptive", _teach_build, runner=_teach_run),
+    Scenario("yield", "circle20 pushed 5 cm by a hand at t = 5 s, with and without a goal that yields",
+             "yaw", 7.5, 0.0, "adaptive", _yield_build, runner=_yield_run),
+)  # fmt: skip
+
+_KINEMATIC = (
+    KinematicScenario("kinematic-circle", "5-joint arm, 100 mm circle, tool down (the kinematic demo)",
+                      "fixed", _kinematic_circle),
+    KinematicScenario("capture-line", "8-joint mobile model, the base drives on while the tool holds still",
+                      "planar", _capture_line),
+    KinematicScenario("freedoms-pose", "8-joint mobile model, 6-D pose trajectory, base joints as freedoms",
+                      "planar", _freedoms_pose),
+)  # fmt: skip
+
+#: Every scenario a user can run, by name: the closed-loop ones, then the kinematic ones.
+REGISTRY: dict[str, Scenario | KinematicScenario] = {s.name: s for s in (*_CLOSED_LOOP, *_KINEMATIC)}
+#: The closed-loop scenarios of :data:`REGISTRY` (kind :data:`CLOSED_LOOP`).
+SCENARIOS: dict[str, Scenario] = {s.name: s for s in _CLOSED_LOOP}
+#: The kinematic scenarios of :data:`REGISTRY` (kind :data:`KINEMATIC`).
+KINEMATIC_SCENARIOS: dict[str, KinematicScenario] = {s.name: s for s in _KINEMATIC}
+
+
+def get(name: str) -> Any:  # a Scenario or a KinematicScenario (callers know which they asked for)
+    """The scenario called ``name`` (any kind: a :class:`Scenario` or a :class:`KinematicScenario`).
+
+    Raises:
+        UnknownNameError: no such scenario (the message lists every name of :data:`REGISTRY`).
+    """
+    if name not in REGISTRY:
+        raise UnknownNameError("scenario", name, sorted(REGISTRY))
+    return REGISTRY[name]
+
+
+# ------------------------------------------------------------------------------ running
+
+
+def run_kinematic(name: str, period: float = 1e-3, revolutions: int = 25,
+                  out: str | Path | None = None) -> KinematicResult:  # fmt: skip
+    """Run a kinematic scenario (:data:`KINEMATIC_SCENARIOS`).
 
     Args:
-        kind: controller name.
-        model: the robot's model (kinematics, nominal parameters).
-        believed: the model whose parameters the controller starts from / uses.
-        period: control period [s] for the gain design.
-        nominal: the controller knows the model exactly (also its friction, with the Coulomb
-            law of ``plant``: :data:`NOMINAL_COULOMB_WIDTH`).
-        bandwidth: ω [rad/s].
-        plant: the plant kind the nominal controller knows.
-        **options: passed to :class:`AdaptiveController`.
+        name: the scenario's name.
+        period: the RK4 step = control period [s].
+        revolutions: number of revolutions of ``kinematic-circle`` (not used by the others).
+        out: directory for ``log.npz`` and ``result.json`` (:func:`write_run`).
+
+    Returns:
+        the run's :class:`KinematicResult`, its metric ``scenario`` the registry's name.
+
+    Raises:
+        UnknownNameError: not a kinematic scenario.
     """
-    if kind in ("adaptive", "adaptive-frozen", "adaptive-nn"):
-        opts = dict(period=period, bandwidth=bandwidth, adapt=kind != "adaptive-frozen",
-                    friction_init="nominal" if nominal else "zero")  # fmt: skip
-        if nominal:  # the ideal model includes the plant's friction law
-            opts["coulomb_width"] = NOMINAL_COULOMB_WIDTH[plant]
-        if kind == "adaptive-nn":  # the regressor subnets plus the learned residual subnet
-            opts.update(NN_OPTIONS)
-        opts.update(options)
-        return AdaptiveController(model, init=believed, **opts)
-    if kind == "pd-gravity":
-        return PDGravity(believed, bandwidth)
-    if kind == "computed-torque":
-        return ComputedTorque(believed, bandwidth, friction=nominal)
-    if kind == "gravity":
-        return GravityCompensation(believed)
-    raise UnknownNameError("controller", kind, CONTROLLERS)
-
-
-def get(name: str) -> Scenario:
-    """The scenario called ``name``."""
-    if name not in SCENARIOS:
-        raise UnknownNameError("scenario", name, sorted(SCENARIOS))
-    return SCENARIOS[name]
+    sc = KINEMATIC_SCENARIOS.get(name)
+    if sc is None:
+        raise UnknownNameError("kinematic scenario", name, sorted(KINEMATIC_SCENARIOS))
+    res = sc.run(dt=period, revolutions=revolutions)
+    result = KinematicResult(res.log, {**res.metrics, "scenario": name})
+    if out is not None:
+        write_run(out, result.log, result.metrics)
+    return result
 
 
 def run_scenario(
@@ -369,12 +370,18 @@ def run_scenario(
     controller_options: dict[str, Any] | None = None,
     observer: bool | None = None,
     rich_friction: bool = False,
+    revolutions: int = 25,
     **sim_options: Any,
-) -> SimResult:
-    """Build and run a scenario; see the module docstring.
+) -> Any:
+    """Build and run a scenario of any kind; see the module docstring.
+
+    A kinematic scenario (:data:`KINEMATIC_SCENARIOS`) is :func:`run_kinematic` with ``period``,
+    ``revolutions`` and ``out``; the closed-loop arguments (plant, controller, jitter, duration,
+    perturb, seed, params, controller and plant options, observer, sim_options) do not apply to
+    it and are not used.
 
     Args:
-        name: scenario name.
+        name: scenario name (:data:`REGISTRY`).
         plant: ``"pinocchio"`` or ``"mujoco"``.
         controller: one of :data:`CONTROLLERS` (default: the scenario's).
         period: control period [s]; jitter: its uniform jitter half-width [s].
@@ -391,14 +398,22 @@ def run_scenario(
         rich_friction: plant friction richer than the controllers' viscous + Coulomb model: the
             Stribeck law on the Pinocchio plant (``PinocchioPlant(friction="stribeck")``, F_s =
             1.5 F_c, v_s = 0.05 rad/s); MuJoCo's friction loss is a true stiction in any case.
+        revolutions: ``kinematic-circle``'s number of revolutions (kinematic runs only).
         **sim_options: extra :class:`~control.sim.simulation.SimConfig` fields (noise_q, ...).
+
+    Returns:
+        a :class:`~control.sim.simulation.SimResult` (closed loop) or a
+        :class:`~control.experiments.kinematic.KinematicResult` (kinematic).
     """
     from control.sim.plants import make_plant
 
-    sc = get(name)
+    entry = get(name)
+    if entry.kind == KINEMATIC:
+        return run_kinematic(name, period=period, revolutions=revolutions, out=out)
+    sc: Scenario = entry
     kind = controller or sc.controller
-    if plant not in PLANTS:
-        raise UnknownNameError("plant", plant, PLANTS)
+    if plant not in KINDS:
+        raise UnknownNameError("plant", plant, KINDS)
     if kind not in CONTROLLERS:
         raise UnknownNameError("controller", kind, CONTROLLERS)
     p = sc.perturb if perturb is None else float(perturb)
@@ -444,24 +459,3 @@ def run_scenario(
     if out is not None:
         save(result, out, robot)
     return result
-
-
-def save(result: SimResult, out: str | Path, robot: pin.RobotWrapper) -> None:
-    """Write ``out/log.npz`` (arrays + variant metadata) and ``out/result.json`` (metrics)."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    meta = {"joint_names": np.array(list(robot.model.names)[1:]), "base": robot.variant.base,
-            "params": robot.variant.params, "gripper": robot.variant.gripper}  # fmt: skip
-    np.savez_compressed(out / "log.npz", **result.log, **meta)
-    (out / "result.json").write_text(json.dumps(_jsonable(result.metrics), indent=1) + "\n")
-
-
-def _jsonable(d: dict[str, Any]) -> dict[str, Any]:
-    def conv(v: Any) -> Any:
-        if isinstance(v, float) and not math.isfinite(v):
-            return str(v)
-        if isinstance(v, np.generic):
-            return conv(v.item())
-        return v
-
-    return {k: conv(v) for k, v in d.items()}

@@ -61,6 +61,7 @@ import pinocchio as pin
 
 from control.core.observer import ObserverRun, tool_force
 from control.core.trajectories import CartesianSample
+from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError, UnknownNameError
 from youbot_model.validation import as_matrix, as_positive, as_seed, as_vector
 
@@ -227,7 +228,7 @@ class YieldingGoal:
     """
 
     def __init__(self, reference: Any, model: pin.Model, watch: ObserverRun,
-                 admittance: Admittance | None = None, frame: str = "gripper_tip", enabled: bool = True,
+                 admittance: Admittance | None = None, frame: str = TOOL_FRAME, enabled: bool = True,
                  hold_orientation: bool = True, damping: float = LAMBDA):  # fmt: skip
         _frame_id(model, frame)
         if not callable(getattr(reference, "sample", None)):
@@ -350,14 +351,15 @@ def _run_one(robot: pin.RobotWrapper, plant: str, enabled: bool, period: float, 
     """One run of the ``yield`` scenario (goal yielding or not): (result, goal, hand plant, observer
     run, push direction)."""
     from control.core.guidance import JacobianGuidance
+    from control.experiments.controllers import make_controller
+    from control.experiments.setups import circle_setup
     from control.sim.hand import HandOnPlant, VirtualHand, push_path
     from control.sim.plants import make_plant
-    from control.experiments.scenarios import TOOL, _circle, make_controller
     from control.sim.simulation import Disturbance, SimConfig, simulate
     from youbot_model.perturb import perturbed_model
 
     model = robot.model
-    setup = _circle(*YIELD_CIRCLE)(robot)
+    setup = circle_setup(robot, *YIELD_CIRCLE)
     goal, q0 = setup.reference, setup.q0
     d = np.asarray(YIELD_DIRECTION) / np.linalg.norm(YIELD_DIRECTION)
     hand = VirtualHand(push_path(goal, d, YIELD_DISTANCE, YIELD_SPEED, YIELD_T_ON), YIELD_STIFFNESS,
@@ -365,13 +367,13 @@ def _run_one(robot: pin.RobotWrapper, plant: str, enabled: bool, period: float, 
     believed = perturbed_model(model, perturb, seed) if perturb > 0 else model
     ctrl = make_controller("adaptive", model, believed, period, perturb == 0.0, 150.0, plant)
     # the push window and direction, for the observer's counting rules only (not applied)
-    window = Disturbance(YIELD_T_ON, YIELD_T_OFF, wrench=(*d, 0.0, 0.0, 0.0), frame=TOOL)
+    window = Disturbance(YIELD_T_ON, YIELD_T_OFF, wrench=(*d, 0.0, 0.0, 0.0), frame=TOOL_FRAME)
     watch = ObserverRun(ctrl, model, (window,), period, release=YIELD_CONTACT_RELEASE)
     adm = Admittance(admittance.mass, admittance.damping, admittance.deadband)
-    yg = YieldingGoal(goal, model, watch, adm, TOOL, enabled)
-    guided = HandOnPlant(make_plant(plant, robot), hand, TOOL)
+    yg = YieldingGoal(goal, model, watch, adm, TOOL_FRAME, enabled)
+    guided = HandOnPlant(make_plant(plant, robot), hand, TOOL_FRAME)
     config = SimConfig(duration=duration, period=period, seed=seed, progress=progress, **sim_options)
-    res = simulate(guided, ctrl, yg, config, guidance=JacobianGuidance(model, TOOL), q0=q0, on_step=yg)
+    res = simulate(guided, ctrl, yg, config, guidance=JacobianGuidance(model, TOOL_FRAME), q0=q0, on_step=yg)
     return res, yg, guided, watch, d
 
 

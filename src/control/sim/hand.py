@@ -45,12 +45,11 @@ from typing import Any
 import numpy as np
 
 from control.core.trajectories import smooth_step
+from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError, UnknownNameError
 from youbot_model.validation import as_positive, as_vector
 
 __all__ = ["HandOnPlant", "HandPath", "VirtualHand", "push_path"]
-
-TOOL = "gripper_tip"
 
 
 def _number(x: object, name: str, unit: str) -> float:
@@ -257,8 +256,9 @@ class HandOnPlant:
     Args:
         plant: a :class:`control.sim.plants.Plant`.
         hand: the :class:`VirtualHand`.
-        frame: the tool frame the hand grips (the plant's tool frame, default ``gripper_tip``):
-            the force is computed at the plant's tool point, so it must be applied there.
+        frame: the tool frame the hand grips (the plant's tool frame, default
+            :data:`youbot_model.conventions.TOOL_FRAME`): the force is computed at the plant's
+            tool point, so it must be applied there.
 
     Raises:
         UnknownNameError: ``frame`` is not a frame of the plant's model (the message lists the
@@ -266,7 +266,7 @@ class HandOnPlant:
             ``force``/``path``, or ``plant`` is not a :class:`control.sim.plants.Plant`.
     """
 
-    def __init__(self, plant: Any, hand: VirtualHand, frame: str = TOOL):
+    def __init__(self, plant: Any, hand: VirtualHand, frame: str = TOOL_FRAME):
         model = getattr(plant, "true_model", None)
         if model is None or not all(callable(getattr(plant, a, None)) for a in
                                     ("step", "tool_pose", "tool_velocity", "set_external_wrench")):

@@ -222,8 +222,8 @@ class Log:
             self._fail("effort_limit", f"expected shape ({self.nv},), got {got}")
 
     def _joint_names(self) -> tuple[str, ...]:
-        names = self.arrays.get("joint_names")
-        if names is None:
+        stored = self.arrays.get("joint_names")
+        if stored is None:
             base = self._meta("base")
             if base is None and self.nv not in _BASE_BY_NV:
                 self._fail("joint_names", f"missing, and {self.nv} joints do not tell the variant "
@@ -233,7 +233,7 @@ class Log:
                 self._fail("joint_names", f"missing, and the {base!r} model has {model.nv} joints, "
                                           f"the log {self.nv}")  # fmt: skip
             return tuple(list(model.names)[1:])
-        names = tuple(str(x) for x in np.asarray(names).ravel())
+        names = tuple(str(x) for x in np.asarray(stored).ravel())
         if len(names) != self.nv:
             self._fail("joint_names", f"{len(names)} names for {self.nv} columns of 'q'")
         return names

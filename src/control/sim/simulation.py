@@ -13,9 +13,9 @@ one (``.sample(t) -> CartesianSample``) steered through a :class:`control.core.g
 period with the torque held, log.  Jitter draws each period uniformly from ``period ± jitter``
 (seeded); the controller is told the true elapsed time.
 
-Speed (the loop runs tens of times faster than real time; ``python tools/bench.py``): a joint
-reference with ``sample_many`` (:class:`~control.core.trajectories.Excitation`) is sampled in blocks
-of periods at once when the period has no jitter (the times are then known in advance; the
+What keeps the loop cheap (the benchmark, ``youbot bench``, measures it): a joint reference
+with ``sample_many`` (:class:`~control.core.trajectories.Excitation`) is sampled in blocks of
+periods at once when the period has no jitter (the times are then known in advance; the
 vectorised and the scalar sampling agree to rounding, ~1e-16); the tool poses of the log
 (desired ones by forward kinematics of ``q_d``, and the plant's where it offers
 ``tool_poses``, as :class:`~control.sim.plants.PinocchioPlant` does) are computed after the run from
@@ -37,8 +37,11 @@ import pinocchio as pin
 
 from control.core.adaptive import SUBNET_TORQUES
 from control.core.controller import check_period
+from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import OptionError
 from youbot_model.validation import as_seed, as_vector
+
+__all__ = ["BLOCK", "MAX_DURATION", "Disturbance", "PayloadEvent", "SimConfig", "SimResult", "simulate"]
 
 
 @dataclass(frozen=True)
@@ -53,7 +56,7 @@ class Disturbance:
     t_end: float
     wrench: Sequence[float] | None = None
     torque: Sequence[float] | None = None
-    frame: str = "gripper_tip"
+    frame: str = TOOL_FRAME
 
     def __post_init__(self) -> None:
         t0, t1 = _time(self.t_start, "t_start"), _time(self.t_end, "t_end")
@@ -90,7 +93,7 @@ class PayloadEvent:
 
     t: float
     mass: float
-    frame: str = "gripper_tip"
+    frame: str = TOOL_FRAME
 
     def __post_init__(self) -> None:
         _time(self.t, "t")
@@ -337,7 +340,7 @@ def simulate(
         dt_prev, t, k = dt, t + dt, k + 1
         q, dq = q_next, plant.dq
         bar_dt += dt
-        if not k % 100:  # a progress bar update costs about a microsecond: every 100 periods
+        if not k % 100:  # the progress bar: every 100 periods
             bar.update(bar_dt)
             bar_dt = 0.0
     if bar_dt:
@@ -446,7 +449,7 @@ class _Logger:
         """(model, data, frame id) of the tool on the plant's (kinematically exact) model."""
         if self._fk is None:
             model = plant.true_model
-            self._fk = (model, model.createData(), model.getFrameId("gripper_tip"))
+            self._fk = (model, model.createData(), model.getFrameId(TOOL_FRAME))
         return self._fk
 
     def _fill_poses(self, m: int) -> None:

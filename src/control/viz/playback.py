@@ -83,7 +83,7 @@ TOOL = "gripper_tip"
 
 @dataclass(frozen=True)
 class PlaybackInfo:
-    """What an animation shows: simulated window [start, stop] [s], speed, frame rate [1/s]."""
+    """What an animation shows: simulated window (start, stop) [s], speed, frame rate [1/s]."""
 
     start: float
     stop: float
@@ -472,7 +472,7 @@ def _probe(zmq_url: str, timeout: float) -> str:
     """The web URL of the meshcat server at ``zmq_url``, or :class:`OptionError` if none answers."""
     import zmq
 
-    ctx = zmq.Context.instance()
+    ctx: zmq.Context[zmq.Socket[bytes]] = zmq.Context.instance()
     sock = ctx.socket(zmq.REQ)
     sock.setsockopt(zmq.LINGER, 0)
     sock.setsockopt(zmq.RCVTIMEO, int(timeout * 1000))

@@ -29,7 +29,7 @@ class _BoundApplication(tornado.web.Application):
 
     address = "127.0.0.1"
 
-    def listen(self, port, address=None, **kwargs):  # type: ignore[override]
+    def listen(self, port, address=None, **kwargs):
         return super().listen(port, address=self.address, **kwargs)
 
 

@@ -1,12 +1,16 @@
-// Compiled hot path of the control loop (issue 7): the same arithmetic as the Python
-// implementations in control/adaptive.py, control/guidance.py and control/plants.py, on
-// Pinocchio's C++ templates (header-only, the headers of the installed `pin` wheel), one call
-// per control period instead of dozens of Python/numpy calls.
+// Compiled hot path of the control loop: the same arithmetic as the Python implementations in
+// control/core/adaptive.py, control/core/guidance.py and control/sim/plants/, on Pinocchio's C++
+// templates (header-only, the headers of the installed `pin` wheel), one call per control period
+// instead of dozens of Python/numpy calls.
 //
 // The Python classes own the options, the checks and the errors; these kernels only compute.
-// Every kernel receives its Pinocchio model as Pinocchio's own text serialisation
-// (pinocchio.Model.saveToString), so the C++ side holds exactly the Python model.
+// Every kernel receives its Pinocchio model as the description control.core.fastpath.model_spec
+// writes, rebuilt here into a pinocchio::Model, so the C++ side holds exactly the Python model.
 // The tests compare each kernel with the Python path it replaces (tests/test_fastpath.py).
+//
+// The contract with the Python side (flag bits, output layouts, mode codes, sizes) is the
+// namespace `contract` below, exported by PYBIND11_MODULE; control.core.fastpath reads it from
+// there (tests/test_fastpath.py checks that its fallbacks equal these definitions).
 
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
@@ -27,6 +31,7 @@
 #include <cmath>
 #include <string>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 namespace py = pybind11;
@@ -40,12 +45,88 @@ using pinocchio::Model;
 
 namespace {
 
-// A Pinocchio model from its description, as control/fastpath.py:model_spec writes it: per joint
-// (in order 1..njoints−1) its parent, type code, axis, placement in the parent joint [R | t] and
-// inertia as Pinocchio's 10 dynamic parameters; the armature, the gravity [m/s²] and one frame
-// (parent joint, placement).  Every multibody algorithm below then runs on the same numbers as
-// the Python model.  Type codes: 0..2 revolute X, Y, Z; 3..5 prismatic X, Y, Z; 6 revolute
-// about `axis`; 7 prismatic along `axis`.
+// ---------------------------------------------------------------------------------------------
+// The contract with the Python side (exported as module attributes; see PYBIND11_MODULE)
+// ---------------------------------------------------------------------------------------------
+
+namespace contract {
+// model spec (control.core.fastpath.model_spec): columns per joint placement [R row-major | t]
+// and per body inertia (Pinocchio's dynamic parameters)
+constexpr int PLACEMENT_SIZE = 12;
+constexpr int INERTIA_SIZE = 10;
+// joint type codes of the model spec
+constexpr int JOINT_RX = 0, JOINT_RY = 1, JOINT_RZ = 2, JOINT_PX = 3, JOINT_PY = 4, JOINT_PZ = 5;
+constexpr int JOINT_REVOLUTE_UNALIGNED = 6, JOINT_PRISMATIC_UNALIGNED = 7;
+
+// AdaptiveKernel.step (and the controller half of cartesian_step): returned flags
+constexpr int A_NONFINITE = 1 << 0;  // a non-finite input or demand: nothing updated, the caller raises
+constexpr int A_SATURATED = 1 << 1;  // at least one joint's demand exceeded its effort limit
+// AdaptiveKernel: the rows of `out` (n columns each); ROWS_PLAIN rows without the subnet
+// torques, ROWS_SUBNETS with them (record), ROWS_SUBNETS_NN with the learned residual too
+constexpr int ROW_E = 0, ROW_DE = 1, ROW_R = 2, ROW_TAU = 3, ROW_DEMAND = 4, ROW_SATURATED = 5;
+constexpr int ROW_INERTIA = 6, ROW_CORIOLIS = 7, ROW_GRAVITY = 8, ROW_FRICTION = 9, ROW_FEEDBACK = 10,
+              ROW_NN = 11;
+constexpr int ROWS_PLAIN = 6, ROWS_SUBNETS = 11, ROWS_SUBNETS_NN = 12;
+
+// GuidanceKernel.update: returned flags (the GuidanceStatus bits below G_STATUS_MASK)
+constexpr int G_NEAR_SINGULAR = 1;      // GuidanceStatus.NEAR_SINGULAR
+constexpr int G_JOINT_LIMIT = 2;        // GuidanceStatus.JOINT_LIMIT (which joints: column X_LIMITED)
+constexpr int G_STATUS_MASK = 0xFF;     // the GuidanceStatus bits of the flags
+constexpr int G_NONFINITE = 1 << 8;     // the task error or rates are not finite: nothing computed
+constexpr int G_REDIRECT = 1 << 9;      // limits="redirect" and a joint predicted out: Python re-solves
+// GuidanceKernel: the columns of X (n rows): e_θ, q̇_d, q̈_d and 1.0 for a joint limited (clamp)
+constexpr int X_E = 0, X_DQ = 1, X_DDQ = 2, X_LIMITED = 3, X_COLS = 4;
+// GuidanceKernel: the entries of `info`
+constexpr int INFO_SIGMA = 0, INFO_DAMPING = 1, INFO_MANIPULABILITY = 2, INFO_RESIDUAL = 3, INFO_SIZE = 4;
+// GuidanceKernel constructor codes: the task weighting and the joint-limit mode
+constexpr int WEIGHTING_NONE = 0, WEIGHTING_MATRIX = 1, WEIGHTING_ERROR_ONLY = 2;
+constexpr int LIMITS_OFF = 0, LIMITS_CLAMP = 1, LIMITS_REDIRECT = 2;
+
+// PlantKernel.advance: returned flag
+constexpr int P_NONFINITE = 1;  // the new state is not finite (the caller keeps the old one)
+
+// cartesian_step: the guidance flags | the controller flags << STEP_CONTROLLER_SHIFT
+constexpr int STEP_CONTROLLER_SHIFT = 16;
+constexpr int STEP_GUIDANCE_MASK = (1 << STEP_CONTROLLER_SHIFT) - 1;
+static_assert(G_REDIRECT < (1 << STEP_CONTROLLER_SHIFT), "guidance flags overlap the controller's");
+
+// every integer constant, by its exported name
+const std::pair<const char *, int> INTEGERS[] = {
+    {"PLACEMENT_SIZE", PLACEMENT_SIZE}, {"INERTIA_SIZE", INERTIA_SIZE},
+    {"A_NONFINITE", A_NONFINITE}, {"A_SATURATED", A_SATURATED},
+    {"ROW_E", ROW_E}, {"ROW_DE", ROW_DE}, {"ROW_R", ROW_R}, {"ROW_TAU", ROW_TAU}, {"ROW_DEMAND", ROW_DEMAND},
+    {"ROW_SATURATED", ROW_SATURATED}, {"ROW_INERTIA", ROW_INERTIA}, {"ROW_CORIOLIS", ROW_CORIOLIS},
+    {"ROW_GRAVITY", ROW_GRAVITY}, {"ROW_FRICTION", ROW_FRICTION}, {"ROW_FEEDBACK", ROW_FEEDBACK},
+    {"ROW_NN", ROW_NN}, {"ROWS_PLAIN", ROWS_PLAIN}, {"ROWS_SUBNETS", ROWS_SUBNETS},
+    {"ROWS_SUBNETS_NN", ROWS_SUBNETS_NN},
+    {"G_NEAR_SINGULAR", G_NEAR_SINGULAR}, {"G_JOINT_LIMIT", G_JOINT_LIMIT}, {"G_STATUS_MASK", G_STATUS_MASK},
+    {"G_NONFINITE", G_NONFINITE}, {"G_REDIRECT", G_REDIRECT},
+    {"X_E", X_E}, {"X_DQ", X_DQ}, {"X_DDQ", X_DDQ}, {"X_LIMITED", X_LIMITED}, {"X_COLS", X_COLS},
+    {"INFO_SIGMA", INFO_SIGMA}, {"INFO_DAMPING", INFO_DAMPING}, {"INFO_MANIPULABILITY", INFO_MANIPULABILITY},
+    {"INFO_RESIDUAL", INFO_RESIDUAL}, {"INFO_SIZE", INFO_SIZE},
+    {"WEIGHTING_NONE", WEIGHTING_NONE}, {"WEIGHTING_MATRIX", WEIGHTING_MATRIX},
+    {"WEIGHTING_ERROR_ONLY", WEIGHTING_ERROR_ONLY},
+    {"LIMITS_OFF", LIMITS_OFF}, {"LIMITS_CLAMP", LIMITS_CLAMP}, {"LIMITS_REDIRECT", LIMITS_REDIRECT},
+    {"P_NONFINITE", P_NONFINITE},
+    {"STEP_CONTROLLER_SHIFT", STEP_CONTROLLER_SHIFT}, {"STEP_GUIDANCE_MASK", STEP_GUIDANCE_MASK},
+};
+
+// the joint type codes by Pinocchio's joint short names
+const std::pair<const char *, int> JOINT_TYPES[] = {
+    {"JointModelRX", JOINT_RX}, {"JointModelRY", JOINT_RY}, {"JointModelRZ", JOINT_RZ},
+    {"JointModelPX", JOINT_PX}, {"JointModelPY", JOINT_PY}, {"JointModelPZ", JOINT_PZ},
+    {"JointModelRevoluteUnaligned", JOINT_REVOLUTE_UNALIGNED},
+    {"JointModelPrismaticUnaligned", JOINT_PRISMATIC_UNALIGNED},
+};
+}  // namespace contract
+
+using namespace contract;
+
+// A Pinocchio model from its description, as control.core.fastpath.model_spec writes it: per
+// joint (in order 1..njoints−1) its parent, type code (contract::JOINT_*), axis, placement in the
+// parent joint [R | t] (PLACEMENT_SIZE values) and inertia as Pinocchio's INERTIA_SIZE dynamic
+// parameters; the armature, the gravity [m/s²] and one frame (parent joint, placement).  Every
+// multibody algorithm below then runs on the same numbers as the Python model.
 struct Built {
   Model model;
   pinocchio::FrameIndex frame;
@@ -62,8 +143,9 @@ Built build_model(const std::vector<int> &parents, const std::vector<int> &types
                   const VectorXd &gravity, int frame_parent, const RowMat &frame_placement) {
   const auto nj = static_cast<Eigen::Index>(parents.size());
   if (static_cast<Eigen::Index>(types.size()) != nj || axes.rows() != nj || axes.cols() != 3 ||
-      placements.rows() != nj || placements.cols() != 12 || inertias.rows() != nj || inertias.cols() != 10 ||
-      armature.size() != nj || gravity.size() != 3 || frame_placement.rows() != 1 || frame_placement.cols() != 12)
+      placements.rows() != nj || placements.cols() != PLACEMENT_SIZE || inertias.rows() != nj ||
+      inertias.cols() != INERTIA_SIZE || armature.size() != nj || gravity.size() != 3 ||
+      frame_placement.rows() != 1 || frame_placement.cols() != PLACEMENT_SIZE)
     throw py::value_error("model spec: inconsistent sizes");
   Built b;
   Model &m = b.model;
@@ -75,14 +157,14 @@ Built build_model(const std::vector<int> &parents, const std::vector<int> &types
     const pinocchio::SE3 M = placement(placements, i);
     pinocchio::JointModel jm;
     switch (types[i]) {
-      case 0: jm = pinocchio::JointModelRX(); break;
-      case 1: jm = pinocchio::JointModelRY(); break;
-      case 2: jm = pinocchio::JointModelRZ(); break;
-      case 3: jm = pinocchio::JointModelPX(); break;
-      case 4: jm = pinocchio::JointModelPY(); break;
-      case 5: jm = pinocchio::JointModelPZ(); break;
-      case 6: jm = pinocchio::JointModelRevoluteUnaligned(axis); break;
-      case 7: jm = pinocchio::JointModelPrismaticUnaligned(axis); break;
+      case JOINT_RX: jm = pinocchio::JointModelRX(); break;
+      case JOINT_RY: jm = pinocchio::JointModelRY(); break;
+      case JOINT_RZ: jm = pinocchio::JointModelRZ(); break;
+      case JOINT_PX: jm = pinocchio::JointModelPX(); break;
+      case JOINT_PY: jm = pinocchio::JointModelPY(); break;
+      case JOINT_PZ: jm = pinocchio::JointModelPZ(); break;
+      case JOINT_REVOLUTE_UNALIGNED: jm = pinocchio::JointModelRevoluteUnaligned(axis); break;
+      case JOINT_PRISMATIC_UNALIGNED: jm = pinocchio::JointModelPrismaticUnaligned(axis); break;
       default: throw py::value_error("model spec: unknown joint type code " + std::to_string(types[i]));
     }
     const auto id = m.addJoint(parent, jm, M, name);
@@ -164,7 +246,7 @@ M3Map mat3(py::handle h, const char *name) {
 //
 // Pinocchio's joint torque regressor Y(q, v, a) (= M a + C(v) v + g, Christoffel C) is, per
 // body i, the body regressor B(v_i, a_i − g_i) projected onto the joints that carry body i.  The
-// projection is linear in B, so the polarised Slotine–Li combination of dynamics._slotine_li,
+// projection is linear in B, so the polarised Slotine–Li combination of dynamics.slotine_li_regressor,
 // Y = 2 Y(q, (q̇ + q̇_r)/√8, q̈_r) − Y(q, (q̇ − q̇_r)/2, q̈_r), needs two forward passes (cheap, per
 // joint) but only one backward projection (O(n²) 6 × 10 actions: most of a regressor's cost) of
 // B_i = 2 B(v1_i, a1_i) − B(v2_i, a2_i).  The subnet torques of thesis eqs. (61)–(63) then follow
@@ -315,11 +397,8 @@ void check_size(Eigen::Index got, Eigen::Index expected, const char *name) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Adaptive torque control (control/adaptive.py: AdaptiveController.torque and _update)
+// Adaptive torque control (control/core/adaptive.py: AdaptiveController.torque and its update)
 // ---------------------------------------------------------------------------------------------
-
-constexpr int NONFINITE = 1 << 0;
-constexpr int SATURATED = 1 << 1;
 
 class AdaptiveKernel {
  public:
@@ -347,10 +426,10 @@ class AdaptiveKernel {
     dtg_ = gamma_;
   }
 
-  int rows() const { return record_ ? (nn_ ? 12 : 11) : 6; }
+  int rows() const { return record_ ? (nn_ ? ROWS_SUBNETS_NN : ROWS_SUBNETS) : ROWS_PLAIN; }
 
-  // The learned residual subnet (control/adaptive.py: AdaptiveController._nn_forward and
-  // _nn_update): f̂ = Ŵᵀσ(V̂ᵀx̄), the Lewis–Yeşildirek–Liu laws.  W (L+1, n) and V (5n+1, L) are
+  // The learned residual subnet (control/core/adaptive.py: the forward pass and the weight
+  // update of AdaptiveController's network): f̂ = Ŵᵀσ(V̂ᵀx̄), the Lewis–Yeşildirek–Liu laws.  W (L+1, n) and V (5n+1, L) are
   // the controller's C-contiguous float64 arrays, updated in place (references kept here).
   void set_nn(double gain_w, double gain_v, double kappa, const VectorXd &out_scale, const VectorXd &center,
               const VectorXd &inv_scale, const VectorXd &w_bound, double v_bound, bool squash, py::handle W,
@@ -398,7 +477,7 @@ class AdaptiveKernel {
 
   // One control period (Python: AdaptiveController.torque): reads q, q̇, q_d, q̇_d, q̈_d, writes
   // e, ė, r, τ, demand, saturated (and the subnet torques) into the rows of `out`, updates the
-  // weights `w` in place; returns NONFINITE | SATURATED flags.
+  // weights `w` in place; returns A_NONFINITE | A_SATURATED flags (rows: contract::ROW_*).
   int step(py::handle q, py::handle dq, py::handle q_d, py::handle dq_d, py::handle ddq_d, double dt,
            py::handle w, py::handle out) {
     q_ = vec(q, n_, "q");
@@ -429,7 +508,7 @@ class AdaptiveKernel {
   int compute(double dt, MVMap &w, Eigen::Map<RowMat> &out) {
     // a non-finite input does not always reach the torque: refuse it before anything is computed
     if (!(q_.allFinite() && dq_.allFinite() && qd_.allFinite() && dqd_.allFinite() && ddqd_.allFinite()))
-      return NONFINITE;
+      return A_NONFINITE;
     // K_v = k M̂(q) from the controller's gain model (crba fills the upper triangle)
     pinocchio::crba(gain_model_, gain_data_, RefC(q_));
     Kv_.triangularView<Eigen::Upper>() = gain_data_.M.triangularView<Eigen::Upper>();
@@ -447,7 +526,7 @@ class AdaptiveKernel {
     if (shared_) {  // one backward pass (SlotineLi), the subnet parts from body wrenches
       sl_.regressor(model_, data_, q_, dq_, dqr_, ddqr_, Y_, record_);
       tm_.noalias() = Y_ * wp;
-    } else {  // three weight blocks: the three part regressors (dynamics._slotine_li_parts)
+    } else {  // three weight blocks: the three part regressors (dynamics.slotine_li_regressor_parts)
       slotine_li_parts();
       tm_.noalias() = YM_ * wp;
       tm_.noalias() += YC_ * w.segment(p_, p_);
@@ -461,11 +540,11 @@ class AdaptiveKernel {
       nn_forward();
       dem_ += tnn_;
     }
-    out.row(0) = e_.transpose();
-    out.row(1) = de_.transpose();
-    out.row(2) = r_.transpose();
-    out.row(4) = dem_.transpose();
-    if (!dem_.allFinite()) return NONFINITE;  // nothing updated: the caller raises
+    out.row(ROW_E) = e_.transpose();
+    out.row(ROW_DE) = de_.transpose();
+    out.row(ROW_R) = r_.transpose();
+    out.row(ROW_DEMAND) = dem_.transpose();
+    if (!dem_.allFinite()) return A_NONFINITE;  // nothing updated: the caller raises
     int flags = 0;
     bool any_sat = false;
     for (Eigen::Index i = 0; i < n_; ++i) {
@@ -474,23 +553,23 @@ class AdaptiveKernel {
       sat_[i] = s ? 1.0 : 0.0;
       tau_[i] = (s && saturate_) ? std::min(std::max(dem_[i], -limit_[i]), limit_[i]) : dem_[i];
     }
-    if (any_sat) flags |= SATURATED;
-    out.row(3) = tau_.transpose();
-    out.row(5) = sat_.transpose();
+    if (any_sat) flags |= A_SATURATED;
+    out.row(ROW_TAU) = tau_.transpose();
+    out.row(ROW_SATURATED) = sat_.transpose();
     if (record_) {
       if (shared_) {
         for (int which = 0; which < 3; ++which) {
           sl_.part_torque(model_, data_, which, wp, part_);
-          out.row(which == 0 ? 8 : (which == 1 ? 6 : 7)) = part_.transpose();
+          out.row(which == 0 ? ROW_GRAVITY : (which == 1 ? ROW_INERTIA : ROW_CORIOLIS)) = part_.transpose();
         }
       } else {
-        out.row(6).noalias() = (YM_ * wp).transpose();
-        out.row(7).noalias() = (YC_ * w.segment(p_, p_)).transpose();
-        out.row(8).noalias() = (YG_ * w.segment(2 * p_, p_)).transpose();
+        out.row(ROW_INERTIA).noalias() = (YM_ * wp).transpose();
+        out.row(ROW_CORIOLIS).noalias() = (YC_ * w.segment(p_, p_)).transpose();
+        out.row(ROW_GRAVITY).noalias() = (YG_ * w.segment(2 * p_, p_)).transpose();
       }
-      out.row(9) = tf_.transpose();
-      out.row(10) = tfb_.transpose();
-      if (nn_) out.row(11) = tnn_.transpose();
+      out.row(ROW_FRICTION) = tf_.transpose();
+      out.row(ROW_FEEDBACK) = tfb_.transpose();
+      if (nn_) out.row(ROW_NN) = tnn_.transpose();
     }
     if (adapt_) {
       update(w, dt, any_sat);
@@ -574,7 +653,7 @@ class AdaptiveKernel {
     if (project_) w = w.cwiseMax(lo_).cwiseMin(hi_);
   }
 
-  // Y_G = Y(q, 0, 0), Y_M = Y(q, 0, q̈_r) − Y_G, Y_C by polarisation (dynamics._slotine_li_parts)
+  // Y_G = Y(q, 0, 0), Y_M = Y(q, 0, q̈_r) − Y_G, Y_C by polarisation (dynamics.slotine_li_regressor_parts)
   void slotine_li_parts() {
     YG_ = pinocchio::computeJointTorqueRegressor(model_, data_, q_, z_, z_);
     YM_ = pinocchio::computeJointTorqueRegressor(model_, data_, q_, z_, ddqr_);
@@ -608,32 +687,29 @@ class AdaptiveKernel {
 };
 
 // ---------------------------------------------------------------------------------------------
-// Jacobian guidance (control/guidance.py: JacobianGuidance.update, "log" orientation error,
+// Jacobian guidance (control/core/guidance.py: JacobianGuidance.update, "log" orientation error,
 // every model joint solved)
 // ---------------------------------------------------------------------------------------------
 
-constexpr int G_NEAR_SINGULAR = 1;     // GuidanceStatus.NEAR_SINGULAR
-constexpr int G_JOINT_LIMIT = 2;       // GuidanceStatus.JOINT_LIMIT
-constexpr int G_NONFINITE = 1 << 8;    // the task error or rates are not finite: nothing computed
-constexpr int G_REDIRECT = 1 << 9;     // limits="redirect" and a joint predicted out: Python re-solves
-constexpr int G_MASK_SHIFT = 16;       // bit 16 + j: joint j limited (clamp)
-
 class GuidanceKernel {
  public:
-  // weighting: 0 none, 1 W (k × 6) on J and the right-hand sides, 2 K (6) on the pose error only;
-  // limit_mode: 0 off, 1 clamp, 2 redirect.
+  // weighting: WEIGHTING_NONE, WEIGHTING_MATRIX (W, k × 6, on J and the right-hand sides) or
+  // WEIGHTING_ERROR_ONLY (K, 6, on the pose error only); limit_mode: LIMITS_OFF, _CLAMP, _REDIRECT.
   GuidanceKernel(const Spec &model, int weighting, const RowMat &W, const VectorXd &K,
                  double epsilon, double lambda_max, int limit_mode, double horizon, const VectorXd &lo,
                  const VectorXd &hi, double reach_tolerance)
       : b_(build(model)), model_(b_.model), data_(b_.model), fid_(b_.frame), n_(b_.model.nv), weighting_(weighting),
         W_(W), K_(K), eps_(epsilon), lmax_(lambda_max), limit_mode_(limit_mode), h_(horizon), lo_(lo),
         hi_(hi), tol_(reach_tolerance) {
-    if (n_ > 15) throw py::value_error("at most 15 joints");
     check_size(lo_.size(), n_, "lo");
     check_size(hi_.size(), n_, "hi");
-    k_ = weighting_ == 1 ? W_.rows() : 6;
-    if (weighting_ == 1) check_size(W_.cols(), 6, "W columns");
-    if (weighting_ == 2) check_size(K_.size(), 6, "K");
+    if (weighting_ != WEIGHTING_NONE && weighting_ != WEIGHTING_MATRIX && weighting_ != WEIGHTING_ERROR_ONLY)
+      throw py::value_error("unknown weighting code " + std::to_string(weighting_));
+    if (limit_mode_ != LIMITS_OFF && limit_mode_ != LIMITS_CLAMP && limit_mode_ != LIMITS_REDIRECT)
+      throw py::value_error("unknown limit mode code " + std::to_string(limit_mode_));
+    k_ = weighting_ == WEIGHTING_MATRIX ? W_.rows() : 6;
+    if (weighting_ == WEIGHTING_MATRIX) check_size(W_.cols(), 6, "W columns");
+    if (weighting_ == WEIGHTING_ERROR_ONLY) check_size(K_.size(), 6, "K");
     tall_ = k_ > n_;
     const Eigen::Index g = tall_ ? n_ : k_;
     J6_.setZero(6, n_);
@@ -643,6 +719,8 @@ class GuidanceKernel {
     G_.setZero(g, g);
     rhs_.setZero(g, 3);
     Ysol_.setZero(g, 3);
+    X_.setZero(n_, 3);
+    lim_.setZero(n_);
     es_ = Eigen::SelfAdjointEigenSolver<MatrixXd>(g);
     llt_ = Eigen::LLT<MatrixXd>(g);
     a0_.setZero(n_);
@@ -651,15 +729,17 @@ class GuidanceKernel {
     res_.setZero(k_);
   }
 
-  // Writes X = [e_θ, q̇_d, q̈_d] (n × 3), the task error e_x (6) and info = [σ_min, λ, √det G,
-  // residual]; returns status bits | G_NONFINITE | G_REDIRECT | limited mask << G_MASK_SHIFT.
+  // Writes X = [e_θ, q̇_d, q̈_d, limited] (n × X_COLS; limited: 1.0 for a joint clamped at its
+  // limits, else 0.0), the task error e_x (6) and info = [σ_min, λ, √det G, residual]
+  // (INFO_SIZE, indices INFO_*); returns the status bits | G_NONFINITE | G_REDIRECT (with either
+  // of the last two, X and info are not written).
   int update(py::handle q, py::handle dq, py::handle p_d, py::handle R_d, py::handle v_d, py::handle w_d,
              py::handle a_d, py::handle dw_d, py::handle X, py::handle e_x, py::handle info) {
     q_ = vec(q, n_, "q");
     dq_ = vec(dq, n_, "dq");
-    auto Xo = out_rows(X, n_, 3, "X");
+    auto Xo = out_rows(X, n_, X_COLS, "X");
     auto eo = out_vec(e_x, 6, "e_x");
-    auto io = out_vec(info, 4, "info");
+    auto io = out_vec(info, INFO_SIZE, "info");
     return compute(vec(p_d, 3, "sample.p"), mat3(R_d, "sample.R"), vec(v_d, 3, "sample.v"),
                    vec(w_d, 3, "sample.w"), vec(a_d, 3, "sample.a"), vec(dw_d, 3, "sample.dw"), Xo, eo, io);
   }
@@ -667,6 +747,8 @@ class GuidanceKernel {
   Eigen::Index nv() const { return n_; }
   const VectorXd &q() const { return q_; }
   const VectorXd &dq() const { return dq_; }
+  // [e_θ, q̇_d, q̈_d] (n × 3) of the last update (after the joint-limit clamping)
+  const MatrixXd &x() const { return X_; }
 
   int compute(const VMap &p_d, const M3Map &R_d, const VMap &v_d, const VMap &w_d, const VMap &a_d,
               const VMap &dw_d, Eigen::Map<RowMat> &X, MVMap &e_x, MVMap &info) {
@@ -688,40 +770,47 @@ class GuidanceKernel {
     B_.col(2).tail<3>() = dw_d - acc.angular();
     if (!B_.allFinite()) return G_NONFINITE;
     e_x = B_.col(0);
-    if (weighting_ == 1) {
+    if (weighting_ == WEIGHTING_MATRIX) {
       Jw_.noalias() = W_ * J6_;
       Bw_.noalias() = W_ * B_;
     } else {
       Jw_ = J6_;
       Bw_ = B_;
-      if (weighting_ == 2) Bw_.col(0) = K_.cwiseProduct(B_.col(0));
+      if (weighting_ == WEIGHTING_ERROR_ONLY) Bw_.col(0) = K_.cwiseProduct(B_.col(0));
     }
-    solve(X, info);
-    int flags = info[1] > 0.0 ? G_NEAR_SINGULAR : 0;
-    if (limit_mode_ != 0) {
-      int mask = 0;
+    solve(info);
+    int flags = info[INFO_DAMPING] > 0.0 ? G_NEAR_SINGULAR : 0;
+    lim_.setZero();  // per joint: +1 predicted above its band, −1 below, 0 inside
+    if (limit_mode_ != LIMITS_OFF) {
+      bool any = false;
       for (Eigen::Index j = 0; j < n_; ++j) {
-        const double x = q[j] + X(j, 0) + X(j, 1) * h_;
-        if (x > hi_[j] || x < lo_[j]) mask |= 1 << j;
+        const double x = q[j] + X_(j, 0) + X_(j, 1) * h_;
+        if (x > hi_[j]) lim_[j] = 1.0;
+        else if (x < lo_[j]) lim_[j] = -1.0;
+        any = any || lim_[j] != 0.0;
       }
-      if (mask && limit_mode_ == 2) return flags | G_REDIRECT;
+      if (any && limit_mode_ == LIMITS_REDIRECT) return flags | G_REDIRECT;
       for (Eigen::Index j = 0; j < n_; ++j) {
-        if (!(mask & (1 << j))) continue;
-        const double s = (q[j] + X(j, 0) + X(j, 1) * h_) > hi_[j] ? 1.0 : -1.0;
-        X(j, 0) = std::min(std::max(q[j] + X(j, 0), lo_[j]), hi_[j]) - q[j];
-        if (s * X(j, 1) > 0.0) X(j, 1) = 0.0;
-        if (s * X(j, 2) > 0.0) X(j, 2) = 0.0;
+        const double s = lim_[j];
+        if (s == 0.0) continue;
+        X_(j, 0) = std::min(std::max(q[j] + X_(j, 0), lo_[j]), hi_[j]) - q[j];
+        if (s * X_(j, 1) > 0.0) X_(j, 1) = 0.0;
+        if (s * X_(j, 2) > 0.0) X_(j, 2) = 0.0;
       }
-      if (mask) flags |= G_JOINT_LIMIT | (mask << G_MASK_SHIFT);
+      if (any) flags |= G_JOINT_LIMIT;
     }
     // the task error the step cannot remove, |W(x_d − x) − WJ e_θ| (0 below the tolerance)
     double residual = 0.0;
     if (Bw_.col(0).squaredNorm() >= tol_ * tol_) {
       res_ = Bw_.col(0);
-      res_.noalias() -= Jw_ * X.col(0);
+      res_.noalias() -= Jw_ * X_.col(0);
       residual = res_.norm();
     }
-    info[3] = residual;
+    info[INFO_RESIDUAL] = residual;
+    X.col(X_E) = X_.col(0);
+    X.col(X_DQ) = X_.col(1);
+    X.col(X_DDQ) = X_.col(2);
+    X.col(X_LIMITED) = lim_.cwiseAbs();
     return flags;
   }
 
@@ -737,8 +826,9 @@ class GuidanceKernel {
 
  private:
   // damped least squares X = J⁺ B, J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹ or (JᵀJ + λ²I)⁻¹Jᵀ, λ² of
-  // Maciejewski & Klein from σ_min (guidance._solve); info[0..2] = σ_min, λ, √det G
-  void solve(Eigen::Map<RowMat> &X, MVMap &info) {
+  // Maciejewski & Klein from σ_min (JacobianGuidance's damped least squares), into X_;
+  // info[INFO_SIGMA, INFO_DAMPING, INFO_MANIPULABILITY] = σ_min, λ, √det G
+  void solve(MVMap &info) {
     if (tall_)
       G_.noalias() = Jw_.transpose() * Jw_;
     else
@@ -763,12 +853,12 @@ class GuidanceKernel {
     }
     Ysol_ = llt_.solve(rhs_);
     if (tall_)
-      X = Ysol_;
+      X_ = Ysol_;
     else
-      X.noalias() = Jw_.transpose() * Ysol_;
-    info[0] = sigma;
-    info[1] = std::sqrt(lam2);
-    info[2] = manip;
+      X_.noalias() = Jw_.transpose() * Ysol_;
+    info[INFO_SIGMA] = sigma;
+    info[INFO_DAMPING] = std::sqrt(lam2);
+    info[INFO_MANIPULABILITY] = manip;
   }
 
   Built b_;
@@ -786,15 +876,16 @@ class GuidanceKernel {
   double tol_;
   bool tall_ = false;
   pinocchio::Data::Matrix6x J6_;
-  MatrixXd Jw_, B_, Bw_, G_, rhs_, Ysol_;
+  MatrixXd Jw_, B_, Bw_, G_, rhs_, Ysol_, X_;
   Eigen::SelfAdjointEigenSolver<MatrixXd> es_;
   Eigen::LLT<MatrixXd> llt_;
-  VectorXd a0_, res_, q_, dq_;
+  VectorXd a0_, res_, q_, dq_, lim_;
 };
 
 // ---------------------------------------------------------------------------------------------
-// Plant integration (control/plants.py: PinocchioPlant._advance_scalar and _newton, q ∈ ℝⁿ,
-// no external wrenches)
+// Plant integration (control/sim/plants/pinocchio.py: PinocchioPlant's integrator, q ∈ ℝⁿ, no
+// external wrenches), with the friction law of control/sim/plants/friction.py: the smoothed
+// Coulomb (or Stribeck) level and its linearly-implicit treatment, linearised_friction there
 // ---------------------------------------------------------------------------------------------
 
 class PlantKernel {
@@ -838,7 +929,7 @@ class PlantKernel {
   }
 
   // n substeps of length h from (q, q̇, q̈_prev) with the torque held; writes the new state into
-  // q_out, v_out, a_out; returns 1 if it is not finite (the caller keeps the old state).
+  // q_out, v_out, a_out; returns P_NONFINITE if it is not finite (the caller keeps the old state).
   int advance(py::handle q, py::handle v, py::handle a, py::handle tau, int n, double h, py::handle q_out,
               py::handle v_out, py::handle a_out) {
     q0_ = vec(q, n_, "q");
@@ -852,7 +943,7 @@ class PlantKernel {
     qo = q1_;
     vo = v_;
     ao = a_;
-    return (q1_.allFinite() && v_.allFinite()) ? 0 : 1;
+    return (q1_.allFinite() && v_.allFinite()) ? 0 : P_NONFINITE;
   }
 
  private:
@@ -906,7 +997,7 @@ class PlantKernel {
   }
 
   // Newton iterations on (M + h D_k)(x − q̇) = h (τ − nle − F(x_k) − D_k (q̇ − x_k)), joints that
-  // crossed zero beyond w restarted from 0 (PinocchioPlant._newton); sets vn_ and a_
+  // crossed zero beyond w restarted from 0 (PinocchioPlant's Newton step); sets vn_ and a_
   void newton(const VectorXd &tau, double h) {
     const double tol = 1e-3 * w_;
     // the Coulomb level of the substep: f, or the Stribeck g(q̇) of the substep's start
@@ -950,32 +1041,32 @@ class PlantKernel {
 
 
 // ---------------------------------------------------------------------------------------------
-// One Cartesian control period (control/loop.py: CartesianLoop.step): the guidance update, then
-// the adaptive torque for q_d = q + e_θ, q̇_d, q̈_d — the two kernels back to back, one call.
-// Returns the guidance flags | the controller's flags << 24.
+// One Cartesian control period (control/core/loop.py: CartesianLoop.step): the guidance update,
+// then the adaptive torque for q_d = q + e_θ, q̇_d, q̈_d — the two kernels back to back, one call.
+// Returns the guidance flags | the controller's flags << STEP_CONTROLLER_SHIFT (any number of
+// joints: which joints were limited is column X_LIMITED of X, not a bit of the flags).
 // ---------------------------------------------------------------------------------------------
 
 int cartesian_step(GuidanceKernel &g, AdaptiveKernel &c, py::handle q, py::handle dq, py::handle p_d, py::handle R_d,
                    py::handle v_d, py::handle w_d, py::handle a_d, py::handle dw_d, double dt, py::handle weights,
                    py::handle X, py::handle e_x, py::handle info, py::handle out) {
   if (g.nv() != c.nv()) throw py::value_error("guidance and controller have different joint counts");
-  if (g.nv() > 8) throw py::value_error("cartesian_step: at most 8 joints (flag bits)");
   const int gflags = g.update(q, dq, p_d, R_d, v_d, w_d, a_d, dw_d, X, e_x, info);
   if (gflags & (G_NONFINITE | G_REDIRECT)) return gflags;  // the caller takes over
-  auto Xo = out_rows(X, g.nv(), 3, "X");
+  const MatrixXd &Xg = g.x();
   thread_local VectorXd qd, dqd, ddqd;
-  qd = g.q() + Xo.col(0);
-  dqd = Xo.col(1);
-  ddqd = Xo.col(2);
+  qd = g.q() + Xg.col(0);
+  dqd = Xg.col(1);
+  ddqd = Xg.col(2);
   auto W = out_vec(weights, c.nw(), "weights");
   auto O = out_rows(out, c.rows(), c.nv(), "out");
-  return gflags | (c.step_from(g.q(), g.dq(), qd, dqd, ddqd, dt, W, O) << 24);
+  return gflags | (c.step_from(g.q(), g.dq(), qd, dqd, ddqd, dt, W, O) << STEP_CONTROLLER_SHIFT);
 }
 
 }  // namespace
 
 PYBIND11_MODULE(_ext, m) {
-  m.doc() = "Compiled hot path of the youBot control loop (see control/fastpath.py)";
+  m.doc() = "Compiled hot path of the youBot control loop (see control.core.fastpath)";
   m.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;
   py::class_<AdaptiveKernel>(m, "AdaptiveKernel")
       .def(py::init<const Spec &, const Spec &, bool, bool, double, double, double, double, bool, bool, bool,
@@ -994,10 +1085,15 @@ PYBIND11_MODULE(_ext, m) {
       .def("set_truth", &PlantKernel::set_truth)
       .def("set_stribeck", &PlantKernel::set_stribeck)
       .def("advance", &PlantKernel::advance);
-  m.def("cartesian_step", &cartesian_step, "guidance update + adaptive torque in one call (control/loop.py)");
-  m.attr("G_NONFINITE") = G_NONFINITE;
-  m.attr("G_REDIRECT") = G_REDIRECT;
-  m.attr("G_MASK_SHIFT") = G_MASK_SHIFT;
-  m.attr("NONFINITE") = NONFINITE;
-  m.attr("SATURATED") = SATURATED;
+  m.def("cartesian_step", &cartesian_step, "guidance update + adaptive torque in one call (control.core.loop)");
+  // the contract (namespace contract): every integer by name, their names, the joint type codes
+  py::list names;
+  for (const auto &[name, value] : contract::INTEGERS) {
+    m.attr(name) = value;
+    names.append(name);
+  }
+  m.attr("CONSTANTS") = py::tuple(names);
+  py::dict types;
+  for (const auto &[name, code] : contract::JOINT_TYPES) types[name] = code;
+  m.attr("JOINT_TYPES") = types;
 }

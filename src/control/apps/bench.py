@@ -1,0 +1,53 @@
+"""``youbot bench``: time the control loop; is the controller ready for a hard real-time 1 ms loop?
+
+Times the adaptive control step, its parts and one plant step against the numpy implementation
+of the thesis' formulas, on the 5-joint arm and the 8-joint mobile model, then the closed loop of
+``frantic`` on both plants (:mod:`control.experiments.bench`), and prints the table; ``--json
+FILE`` writes every number.  ``--quick`` proves that it runs (a few calls; not a measurement).
+Exit status 0, 2 for a user error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from control.apps.parser import arg_type, non_negative_int, positive_float
+
+__all__ = ["HELP", "NAME", "add_arguments", "run"]
+
+NAME = "bench"
+HELP = "time the control step, the thesis formulas and the closed loop"
+
+#: ``--repeat``: a timing needs at least 5 calls (a median and a p99 of fewer mean nothing).
+_REPEAT = arg_type(int, lambda v: v >= 5, "at least 5 calls")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``youbot bench``."""
+    p.add_argument("--quick", action="store_true",
+                   help="a few iterations (proves it runs; not a measurement)")  # fmt: skip
+    p.add_argument("--json", metavar="FILE", help="write the results as JSON")
+    p.add_argument("--repeat", type=_REPEAT, default=None,
+                   help="calls per quantity, >= 5 (default 5000, reference 1000; quick 30)")  # fmt: skip
+    p.add_argument("--sim-duration", type=positive_float, default=None,
+                   help="simulated seconds of frantic (default 5; quick 0.1)")  # fmt: skip
+    p.add_argument("--base", action="append", choices=("fixed", "yaw", "planar"),
+                   help="model variant(s) (default fixed and planar)")  # fmt: skip
+    p.add_argument("--profile", type=non_negative_int, default=0, metavar="N",
+                   help="also print the top N cProfile entries (control step, frantic loop)")  # fmt: skip
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the benchmark, print the report, write ``--json``; 0."""
+    from control.experiments import bench
+
+    res = bench.run(quick=args.quick, repeat=args.repeat, sim_duration=args.sim_duration,
+                    bases=tuple(args.base or ("fixed", "planar")), profile=args.profile,
+                    log=lambda s: print(s, file=sys.stderr, flush=True))  # fmt: skip
+    print(bench.report(res))
+    if args.json:
+        Path(args.json).write_text(json.dumps(res, indent=1, default=float) + "\n")
+    return 0

@@ -1,0 +1,230 @@
+"""``youbot identify``: the arm's base parameters, friction and a physically consistent model from a log.
+
+Usage::
+
+    youbot identify LOG [--holdout LOG2] [--out PARAMS.yaml] [--json FILE]
+                        [--cutoff HZ] [--order N] [--trim S] [--decimate K]
+                        [--coulomb-width W] [--prior EPS] [--base-params P]
+                        [--physical] [--noise-std X ...] [--states N]
+    youbot identify --synthesize DIR [--perturb P] [--noise F] [--seed S]
+                        [--duration T] [options above]
+
+LOG is a ``log.npz`` (``youbot simulate ... --out DIR``; arrays t, q, dq, tau) or a CSV with a
+header row and the columns ``t``, ``q1..q5``, optional ``dq1..dq5`` and ``tau1..tau5`` (or
+``arm_joint_<i>_position`` / ``_velocity`` / ``_effort``); see
+:func:`youbot_model.identify.load_recording`.  The command prints the base parameters with their
+standard errors, the friction, the per-joint RMS (on LOG, and on LOG2 against the noise floor
+when it is known), the physical-consistency test, writes the identified robot as a parameter file
+(default ``identified.yaml`` beside LOG) and runs the model checks of ``youbot validate``
+(:func:`youbot_model.validate.validate_model`) on ``youbot_model.load("fixed", params=PARAMS)``.
+
+``--synthesize DIR`` first writes the acceptance experiment's data
+(:func:`control.experiments.identification.synthesize`): a true robot whose inertial parameters
+and friction differ from nominal by up to ``--perturb`` (default 50 %), driven along the
+``frantic`` excitation (seed 0 for DIR/train.npz, seed 1 for the held-out DIR/holdout.npz, 30 s
+at 1 kHz), torques by inverse dynamics plus Gaussian noise of ``--noise`` (default 1 %) of each
+joint's effort limit; then identifies DIR/train.npz with DIR/holdout.npz held out.
+
+Exit status: 0 when the identified model passes the model checks, 1 when one fails, 2 for a user
+error (one line on stderr, e.g. an unreadable log or, with ``--physical``, a WLS estimate that is
+not physically consistent).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+import youbot_model as ym
+from control.apps.parser import non_negative_float, non_negative_int, positive_float, positive_int
+from control.apps.validate import check_table
+from control.experiments.identification import synthesize
+from control.sim.logs import jsonable
+from youbot_model import identify as idf
+from youbot_model.validate import validate_model
+
+__all__ = ["HELP", "NAME", "add_arguments", "report", "rms_table", "run"]
+
+NAME = "identify"
+HELP = "base parameters, friction and a physical model identified from a log"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``youbot identify``."""
+    p.add_argument("log", nargs="?", metavar="LOG", help="identification log (.npz or .csv)")
+    p.add_argument("--holdout", metavar="LOG2", help="a different run to measure the prediction RMS on")
+    p.add_argument("--out", metavar="PARAMS.yaml", help="parameter file to write (default identified.yaml "
+                   "beside LOG)")  # fmt: skip
+    p.add_argument("--json", metavar="FILE", help="also write the results to this JSON file")
+    p.add_argument("--cutoff", type=non_negative_float, default=idf.DEFAULT_CUTOFF,
+                   help=f"Butterworth cut-off [Hz] (default {idf.DEFAULT_CUTOFF:g}; 0: no filter)")
+    p.add_argument("--order", type=positive_int, default=idf.DEFAULT_ORDER,
+                   help="Butterworth order (default 4)")
+    p.add_argument("--trim", type=non_negative_float, help="time dropped at both ends [s] (default 3/cutoff)")
+    p.add_argument("--decimate", type=positive_int,
+                   help="fit every k-th sample (default: ~2.5 x cutoff per s)")
+    p.add_argument("--coulomb-width", type=positive_float, default=idf.COULOMB_WIDTH,
+                   help=f"w of tanh(dq/w) [rad/s] (default {idf.COULOMB_WIDTH:g})")
+    p.add_argument("--prior", type=positive_float, default=3.0, help="log-Cholesky prior weight (default 3)")
+    p.add_argument("--base-params", default="kuka", help="nominal parameter set: kuka, thesis or a file "
+                   "(the prior, and copied into PARAMS)")  # fmt: skip
+    p.add_argument("--whole-bodies", action="store_true",
+                   help="identify body 5 whole (default: its gripper, from --base-params, is known)")
+    p.add_argument("--physical", action="store_true",
+                   help="refuse (exit 2) a WLS estimate that is not physically consistent")
+    p.add_argument("--noise-std", type=non_negative_float, nargs="+", metavar="X",
+                   help="torque noise std per joint [N*m] (one value for all, or one per joint), the "
+                        "noise floor when LOG2 does not record it")  # fmt: skip
+    p.add_argument("--states", type=positive_int, default=50,
+                   help="random states of the model checks (default 50)")
+    g = p.add_argument_group("synthetic data (the acceptance experiment)")
+    g.add_argument("--synthesize", metavar="DIR", help="write DIR/train.npz and DIR/holdout.npz, then "
+                   "identify them")  # fmt: skip
+    g.add_argument("--perturb", type=non_negative_float, default=0.5,
+                   help="parameter error of the true robot (default 0.5)")
+    g.add_argument("--noise", type=non_negative_float, default=0.01,
+                   help="torque noise, fraction of effort (default 0.01)")
+    g.add_argument("--seed", type=non_negative_int, default=3,
+                   help="seed of the true robot (noise: seed+10, seed+20)")
+    g.add_argument("--duration", type=positive_float, default=30.0,
+                   help="length of each run [s] (default 30)")
+
+
+def _noise_floor(ev: idf.Evaluation, given: list[float] | None, n: int) -> np.ndarray | None:
+    """The noise floor per joint [N*m]: the held-out log's own, else ``--noise-std``, else None."""
+    if ev.noise_std is not None:
+        return ev.noise_std
+    if given is None:
+        return None
+    if len(given) not in (1, n):
+        raise ym.OptionError(f"--noise-std: expected 1 or {n} values [N*m], got {len(given)}")
+    return np.broadcast_to(np.asarray(given, dtype=float), (n,)).copy()
+
+
+def report(res: idf.IdentificationResult, truth: tuple[np.ndarray, np.ndarray] | None) -> str:
+    """The identification as text: the log and its processing, the base parameters with their
+    standard errors (beside the true ones when ``truth`` = (parameters, friction) is known), the
+    friction, the consistency test and the physical fit's status."""
+    s = res.settings
+    rec = res.recording
+    h = float(np.median(np.diff(rec.t)))
+    filt = "none" if s.cutoff is None else (
+        f"zero-phase Butterworth, order {s.order}, cut-off {s.cutoff:g} Hz (q, dq, tau and the Coulomb "
+        "regressor); ddq = Savitzky-Golay derivative of the filtered dq")  # fmt: skip
+    out = [f"identification log {res.source}: {rec.t.size} samples at {1 / h:.6g} Hz, {res.n} joints",
+           f"  filter: {filt}",
+           f"  trim {s.trim:g} s at each end; fit every {s.decimate}th sample: {res.n_samples} samples per "
+           f"joint; Coulomb law tanh(dq/{s.coulomb_width:g} rad/s)",
+           f"\nbase parameters ({res.base.rank}) by weighted least squares (condition {res.condition:.3g}); "
+           "units kg, kg*m, kg*m^2"]  # fmt: skip
+    tb = None if truth is None else res.base.regroup @ truth[0]
+    head = f"  {'#':>3} {'parameter':<24} {'WLS':>12} {'std. error':>11} {'physical':>12}"
+    out.append(head + ("" if tb is None else f" {'true':>12} {'(WLS-true)/se':>13}"))
+    rows = zip(res.labels, res.base_values, res.base_stderr, res.physical_base_values, strict=True)
+    for i, (lb, v, e, p) in enumerate(rows):
+        row = f"  {i:>3} {lb:<24} {v:>12.5g} {e:>11.3g} {p:>12.5g}"
+        if tb is not None:
+            row += f" {tb[i]:>12.5g} {(v - tb[i]) / e:>13.2f}"
+        out.append(row)
+    n = res.n
+    out.append("\nfriction (thesis eq. 41): d [N*m*s/rad], f [N*m]")
+    head = f"  {'joint':<12} {'d WLS':>9} {'se':>8} {'d phys':>9} {'f WLS':>9} {'se':>8} {'f phys':>9}"
+    out.append(head + ("" if truth is None else f" {'d true':>9} {'f true':>9}"))
+    for j, name in enumerate(res.model.names[1:]):
+        row = f"  {name:<12}"
+        for k in (j, n + j):
+            row += f" {res.friction[k]:>9.4f} {res.friction_stderr[k]:>8.2g} {res.physical_friction[k]:>9.4f}"
+        if truth is not None:
+            row += f" {truth[1][j]:>9.4f} {truth[1][n + j]:>9.4f}"
+        out.append(row)
+    c = res.consistency
+    verdict = "consistent" if c.consistent else f"NOT physically consistent ({c.body} responsible)"
+    out.append(f"\nphysical consistency of the WLS estimate: d^2 = {c.distance2:.4g} vs chi2({c.dof}) "
+               f"{idf.CONSISTENCY_LEVEL:.1%} bound {c.threshold:.4g}: {verdict}; largest move {c.worst} "
+               f"({c.worst_z:+.2f} se)")  # fmt: skip
+    part = "arm_link_5 with the gripper known" if np.any(res.known) else "every body whole"
+    out.append(f"physical fit (log-Cholesky, Levenberg-Marquardt; {part}): {res.physical_status}")
+    return "\n".join(out)
+
+
+def rms_table(res: idf.IdentificationResult, holdout: dict[str, idf.Evaluation] | None,
+              floor: np.ndarray | None) -> str:  # fmt: skip
+    """The per-joint torque RMS [N*m] as text: the fit's sigma, on the training log, on the
+    held-out log (``holdout``: ``"base"`` and ``"physical"`` evaluations) and against the noise
+    floor ``floor`` [N*m] when known."""
+    tr = res.training
+    out = ["\nper-joint torque RMS [N*m]"]
+    head = f"  {'joint':<12} {'fit sigma':>9} {'train RMS':>9}"
+    if holdout:
+        head += f" {'held-out base':>13} {'held-out phys':>13}"
+    if floor is not None:
+        head += f" {'noise floor':>11} {'base/floor':>10} {'phys/floor':>10}"
+    out.append(head)
+    for j, name in enumerate(res.model.names[1:]):
+        row = f"  {name:<12} {res.sigma[j]:>9.4g} {tr.rms[j]:>9.4g}"
+        if holdout:
+            row += f" {holdout['base'].rms[j]:>13.4g} {holdout['physical'].rms[j]:>13.4g}"
+        if floor is not None:
+            row += f" {floor[j]:>11.4g}"
+            if holdout:
+                for key in ("base", "physical"):
+                    ratio = holdout[key].rms[j] / floor[j] if floor[j] > 0 else math.inf
+                    row += f" {ratio:>10.4f}"
+        out.append(row)
+    out.append("  (fit sigma: on the filtered torques; RMS: measured minus predicted torque, unfiltered)")
+    return "\n".join(out)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Identify LOG (or the synthetic data), write the parameter file, check the model; 0 when the
+    model checks pass, else 1."""
+    log, holdout = args.log, args.holdout
+    if args.synthesize:
+        if log is not None:
+            raise ym.OptionError("give either LOG or --synthesize DIR, not both")
+        written = synthesize(Path(args.synthesize), args.perturb, args.noise, args.seed, args.duration)
+        for w in written:
+            print(f"wrote {w.path}: {w.samples} samples, frantic excitation seed {w.reference_seed}, "
+                  f"noise {args.noise:g} x effort")  # fmt: skip
+        log, holdout = str(written[0].path), holdout or str(written[1].path)
+    elif log is None:
+        raise ym.OptionError("missing LOG (or --synthesize DIR)")
+    model = ym.load("fixed", params=args.base_params).model
+    res = idf.identify(log, model, cutoff=args.cutoff or None, order=args.order, trim=args.trim,
+                       decimate=args.decimate, coulomb_width=args.coulomb_width, prior=args.prior,
+                       gripper=None if args.whole_bodies else args.base_params,
+                       physical=args.physical)  # fmt: skip
+    print(report(res, idf.stored_truth(log)))
+    evals = None
+    floor = None
+    if holdout is not None:
+        evals = {k: res.predict(holdout, k) for k in ("base", "physical")}
+        floor = _noise_floor(evals["physical"], args.noise_std, res.n)
+        print(f"\nheld-out log {holdout}: {evals['physical'].t.size} samples")
+    print(rms_table(res, evals, floor))
+
+    out = Path(args.out) if args.out else Path(log).resolve().parent / "identified.yaml"
+    idf.write_params(res, out, args.base_params)
+    robot = ym.load("fixed", params=out)
+    print(f"\nwrote {out}; youbot_model.load('fixed', params='{out}') is the identified robot")
+    checks = validate_model(robot.model, ym.TOOL_FRAME, n_states=args.states)
+    ok = all(c.passed for c in checks)
+    print(f"model checks of tools/validate_model.py on it ({args.states} random states):")
+    print(check_table(checks))
+    print("all checks passed" if ok else "SOME CHECKS FAILED")
+    if args.json:
+        doc = {"identification": res.to_dict(), "training_rms_Nm": res.training.rms.tolist(),
+               "params_file": str(out),
+               "validation": {"passed": ok, "checks": [{**c._asdict(), "passed": c.passed} for c in checks]}}
+        if evals is not None:
+            noise = None if floor is None else floor.tolist()
+            doc["holdout"] = {"log": str(holdout), "noise_floor_Nm": noise,
+                              **{f"rms_{k}_Nm": v.rms.tolist() for k, v in evals.items()}}
+            if floor is not None:
+                doc["holdout"].update({f"ratio_{k}": (v.rms / floor).tolist() for k, v in evals.items()})
+        Path(args.json).write_text(json.dumps(jsonable(doc), indent=1) + "\n")  # fmt: skip
+    return 0 if ok else 1

@@ -1,0 +1,117 @@
+"""The states the benchmark cycles through, and the objects it times (:class:`Case`).
+
+For one youBot variant: the controllers (adaptive, with the subnet torques recorded, on the
+Python code, with the learned residual subnet), the guidance, the loops, the plants, and a cycle
+of consistent states near the circles' start pose (away from singularities): joint states, the
+Cartesian samples the guidance tracks (the tool's own pose moved by :data:`OFFSET`: a tracking
+error of ~1e-4 rad, no torque saturates) and the guidance's targets at each.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+import youbot_model as ym
+from control.core.adaptive import AdaptiveController
+from control.core.guidance import JacobianGuidance
+from control.core.loop import CartesianLoop
+from control.core.trajectories import CartesianSample
+from control.experiments.controllers import NN_OPTIONS
+from control.experiments.setups import CIRCLE_START_DEG, arm_pose
+from youbot_model import poe
+from youbot_model.conventions import TOOL_FRAME
+from youbot_model.perturb import perturbed_model
+
+__all__ = ["OFFSET", "PERIOD", "Case", "hold_torque"]
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+#: The control period [s] of every timed step.
+PERIOD = 1e-3
+#: Distance [m] of the sample from the tool: a tracking error of ~1e-4 rad, which the
+#: 150 rad/s loop turns into torques inside the limits (as in a converged run).
+OFFSET = 2e-5
+
+
+class Case:
+    """Model, controllers, guidance, plants and a cycle of states for one model variant.
+
+    Args:
+        base: the youBot variant (``"fixed"``, ``"yaw"``, ``"planar"``; the planar model's
+            guidance solves every joint, ``base="freedoms"``).
+        with_mujoco: also build the MuJoCo plant.
+        n_states: the number of states in the cycle.
+
+    Attributes:
+        q, dq: (N, nv) states [rad, rad/s] near :data:`~control.experiments.setups.CIRCLE_START_DEG`
+            (``q_list``, ``dq_list`` the same rows as a list); ``samples``: the Cartesian samples,
+            the tool's own pose moved by ``OFFSET`` [m]; ``targets``: the guidance's
+            ``(q_d, q̇_d, q̈_d)`` at each state; ``pm``: the PoE model (:mod:`youbot_model.poe`);
+            the controllers (``ctrl``, ``ctrl_sub``, ``ctrl_py``, ``ctrl_nn``, ``ctrl_nn_py``), the
+            guidance (``guidance``, ``guidance_py``), the loops (``loop``, ``loop_nn``) and the
+            plants (``plants``, ``plant_py``) that are timed.
+    """
+
+    def __init__(self, base: str, with_mujoco: bool, n_states: int = 1000):
+        self.base = base
+        self.N = N = n_states
+        self.robot = robot = ym.load(base)
+        self.model = m = robot.model
+        self.data = m.createData()
+        self.nv = m.nv
+        self.fid = m.getFrameId(TOOL_FRAME)
+        believed = perturbed_model(m, 0.5, 0)
+        self.ctrl = AdaptiveController(m, init=believed, record_subnets=False)
+        self.ctrl_sub = AdaptiveController(m, init=believed, record_subnets=True)
+        mode = "arm" if base != "planar" else "freedoms"
+        self.guidance = JacobianGuidance(m, TOOL_FRAME, base=mode)
+        # the same objects on the Python code (fast=False), timed side by side
+        self.ctrl_py = AdaptiveController(m, init=believed, record_subnets=False, fast=False)
+        # with the learned residual subnet ("adaptive-nn", NN_OPTIONS)
+        self.ctrl_nn = AdaptiveController(m, init=believed, record_subnets=False, **NN_OPTIONS)
+        self.ctrl_nn_py = AdaptiveController(m, init=believed, record_subnets=False, fast=False, **NN_OPTIONS)
+        self.guidance_py = JacobianGuidance(m, TOOL_FRAME, base=mode, fast=False)
+        self.loop = CartesianLoop(self.guidance, self.ctrl)
+        self.loop_nn = CartesianLoop(self.guidance, self.ctrl_nn)
+        q_c = arm_pose(m, CIRCLE_START_DEG)  # the circles' start: tool forward and down, no singularity
+        k = np.arange(N)[:, None]
+        j = np.arange(m.nv)[None, :]
+        self.q = q_c + 0.05 * np.sin(2 * np.pi * k / N * (1 + j))
+        self.dq = 0.2 * np.cos(2 * np.pi * k / N * (1 + j) + j)
+        self.samples = []
+        d = self.data
+        for i in range(N):
+            q = self.q[i]
+            pin.computeJointJacobians(m, d, q)
+            J = pin.getFrameJacobian(m, d, self.fid, _LWA)
+            # the velocity the least squares reproduce (redundant models: no null-space motion)
+            self.dq[i] = dq = np.linalg.pinv(J) @ (J @ self.dq[i])
+            pin.forwardKinematics(m, d, q, dq, np.zeros(m.nv))
+            T = pin.updateFramePlacement(m, d, self.fid)
+            tw = J @ dq
+            ph = 2 * np.pi * i / N
+            p = T.translation + OFFSET * np.array([math.cos(ph), math.sin(ph), 0.0])
+            self.samples.append(CartesianSample(p, T.rotation.copy(), tw[:3].copy(), tw[3:].copy(),
+                                                np.zeros(3), np.zeros(3)))  # fmt: skip
+        self.q_list = list(self.q)
+        self.dq_list = list(self.dq)
+        self.targets = []  # (q_d, dq_d, ddq_d) of the guidance at each state
+        for q, dq, s in zip(self.q_list, self.dq_list, self.samples, strict=True):
+            res = self.guidance.update(q, dq, s)
+            self.targets.append((q + res.e_q, res.dq_d, res.ddq_d))
+        self.pm = poe.extract(m, TOOL_FRAME)
+        self.plants: dict[str, Any] = {}
+        from control.sim.plants import MuJoCoPlant, PinocchioPlant
+
+        self.plants["pinocchio"] = PinocchioPlant(robot)
+        self.plant_py = PinocchioPlant(robot, fast=False)
+        if with_mujoco:
+            self.plants["mujoco"] = MuJoCoPlant(robot)
+
+
+def hold_torque(m: pin.Model, d: pin.Data, q: np.ndarray, dq: np.ndarray, q_t: np.ndarray) -> np.ndarray:
+    """g + M (ω² (q_t − q) − 2ω q̇), ω = 20 rad/s: keeps the plants near the cycle of states."""
+    return pin.computeGeneralizedGravity(m, d, q) + pin.crba(m, d, q) @ (400.0 * (q_t - q) - 40.0 * dq)

@@ -1,0 +1,75 @@
+"""The identification's acceptance experiment: synthetic logs of a perturbed robot along ``frantic``.
+
+:func:`synthesize` writes the data that ``youbot identify --synthesize DIR`` identifies: a true
+robot whose inertial parameters and friction differ from nominal by up to ``perturb``
+(:func:`youbot_model.identify.perturbed_robot`), driven along the ``frantic`` excitation
+(:func:`control.experiments.scenarios.frantic_reference`; seed 0 for ``train.npz``, seed 1 for the
+held-out ``holdout.npz``), its torques by inverse dynamics plus Gaussian noise of ``noise`` times
+each joint's effort limit (:func:`youbot_model.identify.synthetic_log`), and the true parameters
+stored beside them (:func:`youbot_model.identify.truth_arrays`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+import youbot_model as ym
+from control.experiments.scenarios import frantic_reference
+from youbot_model import identify as idf
+
+__all__ = ["RUNS", "SyntheticLog", "synthesize"]
+
+#: (name, seed of the frantic excitation, offset of the noise seed from the robot's seed).
+RUNS = (("train", 0, 10), ("holdout", 1, 20))
+
+
+class SyntheticLog(NamedTuple):
+    """One log written by :func:`synthesize`.
+
+    Attributes:
+        name: ``"train"`` or ``"holdout"``.
+        path: the ``.npz`` file written (``t``, ``q``, ``dq``, ``tau``, ``tau_noise_std``, ...
+            and the true parameters, :func:`youbot_model.identify.stored_truth`).
+        samples: number of samples (at 1 kHz).
+        reference_seed: seed of the frantic excitation.
+        noise_seed: seed of the torque noise.
+    """
+
+    name: str
+    path: Path
+    samples: int
+    reference_seed: int
+    noise_seed: int
+
+
+def synthesize(out: Path, perturb: float = 0.5, noise: float = 0.01, seed: int = 3,
+               duration: float = 30.0) -> list[SyntheticLog]:  # fmt: skip
+    """Write ``out/train.npz`` and ``out/holdout.npz`` (module docstring); ``out`` is created.
+
+    Args:
+        out: the directory to write into.
+        perturb: parameter error fraction of the true robot (0.5: up to ±50 %).
+        noise: torque noise standard deviation, a fraction of each joint's effort limit.
+        seed: seed of the true robot (the noise: ``seed + 10`` and ``seed + 20``).
+        duration: length of each run [s].
+
+    Returns:
+        The two logs, train first.
+    """
+    model = ym.load("fixed").model
+    true = idf.perturbed_robot(model, perturb, seed)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    truth = idf.truth_arrays(true)
+    logs = []
+    for name, ref_seed, offset in RUNS:
+        log = idf.synthetic_log(true, frantic_reference(model, seed=ref_seed), duration, noise=noise,
+                                seed=seed + offset)  # fmt: skip
+        path = out / f"{name}.npz"
+        arrays: dict[str, Any] = {**log, **truth}
+        np.savez_compressed(path, **arrays)
+        logs.append(SyntheticLog(name, path, int(log["t"].size), ref_seed, seed + offset))
+    return logs

@@ -1,0 +1,45 @@
+"""A run's files: ``DIR/log.npz`` (the arrays) and ``DIR/result.json`` (the metrics).
+
+:func:`save` writes a closed-loop :class:`~control.sim.simulation.SimResult` with the youBot
+variant's metadata (joint names, base, parameter set, gripper), which
+:func:`control.sim.logs.load_log` reads back; :func:`write_run` writes any log and metrics as
+they are (a kinematic run's log carries its own ``joint_names``).  The metrics go through
+:func:`control.sim.logs.jsonable` (non-finite numbers as strings).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from control.sim.logs import jsonable
+from control.sim.simulation import SimResult
+
+__all__ = ["save", "write_run"]
+
+
+def write_run(out: str | Path, log: dict[str, Any], metrics: dict[str, Any]) -> None:
+    """Write ``out/log.npz`` (``log``, compressed) and ``out/result.json`` (``metrics``),
+    creating the directory ``out``.
+
+    Raises:
+        OSError: ``out`` cannot be created or written."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(out / "log.npz", **log)
+    (out / "result.json").write_text(json.dumps(jsonable(metrics), indent=1) + "\n")
+
+
+def save(result: SimResult, out: str | Path, robot: pin.RobotWrapper) -> None:
+    """Write ``out/log.npz`` (arrays + variant metadata of ``robot``) and ``out/result.json``
+    (metrics) of a closed-loop run.
+
+    Raises:
+        OSError: ``out`` cannot be created or written."""
+    meta = {"joint_names": np.array(list(robot.model.names)[1:]), "base": robot.variant.base,
+            "params": robot.variant.params, "gripper": robot.variant.gripper}  # fmt: skip
+    write_run(out, {**result.log, **meta}, result.metrics)

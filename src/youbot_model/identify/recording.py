@@ -1,0 +1,236 @@
+"""The input of the identification: a logged run read from ``log.npz``, a CSV or a mapping.
+
+:func:`load_recording` reads our ``log.npz`` (``youbot simulate ... --out DIR``, or
+:func:`~youbot_model.identify.synthetic.synthetic_log` saved with ``numpy.savez``), a CSV
+recorded from a real arm (the columns of :data:`CSV_COLUMNS`) or an in-memory mapping, checks
+shapes, finiteness and sample times, and returns a :class:`Recording` (SI units);
+:func:`save_csv` writes the CSV it reads.
+"""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from youbot_model.exceptions import LogError
+
+__all__ = ["CSV_COLUMNS", "CSV_TIME", "Recording", "load_recording", "save_csv"]
+
+
+class Recording(NamedTuple):
+    """A logged run, as read (SI units, joint space of the fixed-base arm).
+
+    Attributes:
+        t: sample times (N,) [s], increasing.
+        q: joint positions (N, n) [rad].
+        dq: joint velocities (N, n) [rad/s], or None (then derived from the filtered ``q``).
+        tau: measured joint torques (N, n) [N·m].
+        joint_names: names of the n columns.
+        source: where it came from (a path, or ``"<memory>"``), for messages.
+        noise_std: the torque noise's standard deviation per joint [N·m] when known
+            (synthetic logs store it as ``tau_noise_std``), else None.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray | None
+    tau: np.ndarray
+    joint_names: tuple[str, ...]
+    source: str = "<memory>"
+    noise_std: np.ndarray | None = None
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return int(self.q.shape[1])
+
+
+#: CSV spellings accepted per joint i (1-based) with name J (e.g. arm_joint_1): quantity -> forms.
+CSV_COLUMNS = {
+    "q": ("q{i}", "{J}_position"),
+    "dq": ("dq{i}", "{J}_velocity"),
+    "tau": ("tau{i}", "{J}_effort"),
+}
+#: CSV names accepted for the time column [s].
+CSV_TIME = ("t", "time")
+
+
+def load_recording(source: object, joint_names: tuple[str, ...] | None = None) -> Recording:
+    """Read a logged run from a ``.npz`` or ``.csv`` file, a mapping, or pass a Recording through.
+
+    ``.npz`` (``control.experiments.scenarios.save``,
+    :func:`~youbot_model.identify.synthetic.synthetic_log`): arrays ``t`` (N,) [s], ``q``,
+    ``dq``, ``tau`` (N, n) [rad, rad/s, N·m]; optional ``joint_names`` (n,) and ``tau_noise_std``
+    (n,) [N·m].  A mapping (e.g. ``SimResult.log``) is read the same way.
+
+    ``.csv``: one header row, then one row per sample, comma-separated numbers.  Columns (any
+    order, names case-sensitive, other columns ignored):
+
+    * time: ``t`` or ``time`` [s];
+    * per joint i = 1..n: position ``q{i}`` [rad], velocity ``dq{i}`` [rad/s] (optional: without
+      it every velocity is derived from the filtered positions), torque ``tau{i}`` [N·m]; or the
+      same with the joint's name, ``arm_joint_{i}_position``, ``arm_joint_{i}_velocity``,
+      ``arm_joint_{i}_effort`` (the fields of a ROS ``sensor_msgs/JointState``).
+
+    The number of joints n is the largest i with a position column; positions and torques are
+    required for every joint, velocities for all or none.
+
+    Args:
+        source: path (``str`` or ``Path``), a mapping of arrays, or a :class:`Recording`.
+        joint_names: names for the CSV name forms (default ``arm_joint_1`` …).
+
+    Raises:
+        LogError: a missing file or field, unreadable content, wrong shapes, non-finite values,
+            times that do not increase; the message names the file and the field.
+    """
+    if isinstance(source, Recording):
+        return _checked(source)
+    if isinstance(source, Mapping):
+        return _from_arrays(source, "<memory>")
+    if not isinstance(source, (str, Path)):
+        raise LogError(f"expected a path, a mapping of arrays or a Recording, got {type(source).__name__}")
+    path = Path(source)
+    if path.is_dir() and (path / "log.npz").is_file():
+        path = path / "log.npz"
+    if not path.is_file():
+        raise LogError("no such log file", path)
+    if path.suffix == ".npz":
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                arrays = {k: z[k] for k in z.files}
+        except (OSError, ValueError) as exc:
+            raise LogError(f"not a readable .npz file: {exc}", path) from exc
+        return _from_arrays(arrays, str(path))
+    if path.suffix == ".csv":
+        return _read_csv(path, joint_names)
+    raise LogError(f"unknown log format {path.suffix!r}; expected .npz or .csv", path)
+
+
+def _from_arrays(arrays: Mapping[str, Any], where: str) -> Recording:
+    for key in ("t", "q", "tau"):
+        if key not in arrays:
+            raise LogError("missing field", where, key)
+    try:
+        t = np.asarray(arrays["t"], dtype=float)
+        q = np.asarray(arrays["q"], dtype=float)
+        tau = np.asarray(arrays["tau"], dtype=float)
+        dq = None if arrays.get("dq") is None else np.asarray(arrays["dq"], dtype=float)
+        noise = arrays.get("tau_noise_std")
+        noise = None if noise is None else np.asarray(noise, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise LogError(f"not numeric: {exc}", where) from exc
+    n = q.shape[1] if q.ndim == 2 else 0
+    names = arrays.get("joint_names")
+    names = tuple(str(s) for s in np.asarray(names).reshape(-1)) if names is not None else _names(n)
+    return _checked(Recording(t, q, dq, tau, names, where, noise))
+
+
+def _names(n: int) -> tuple[str, ...]:
+    return tuple(f"arm_joint_{i}" for i in range(1, n + 1))
+
+
+def _checked(r: Recording) -> Recording:
+    """Shape, finiteness and time checks of a recording (LogError naming the field)."""
+    where = r.source
+    if r.t.ndim != 1 or r.t.size < 2:
+        raise LogError(f"expected a vector of at least 2 sample times [s], got shape {r.t.shape}", where, "t")
+    N = r.t.size
+    if r.q.ndim != 2 or r.q.shape[0] != N or r.q.shape[1] < 1:
+        raise LogError(f"expected positions [rad] of shape ({N}, n), got shape {r.q.shape}", where, "q")
+    n = r.q.shape[1]
+    for name, a, unit in (("dq", r.dq, "rad/s"), ("tau", r.tau, "N*m")):
+        if a is not None and a.shape != (N, n):
+            raise LogError(f"expected shape ({N}, {n}) [{unit}], got shape {a.shape}", where, name)
+    for name, a in (("t", r.t), ("q", r.q), ("dq", r.dq), ("tau", r.tau)):
+        if a is not None and not np.all(np.isfinite(a)):
+            bad = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
+            k, col = bad[0], (f", column {bad[1]}" if len(bad) > 1 else "")
+            when = f" (t = {float(r.t[k])!r} s)" if name != "t" else ""
+            raise LogError(f"non-finite value {float(a[bad])!r} at sample {k}{col}{when}", where, name)
+    if not np.all(np.diff(r.t) > 0):
+        k = int(np.flatnonzero(np.diff(r.t) <= 0)[0])
+        raise LogError(f"sample times do not increase at sample {k + 1} ({r.t[k]!r} -> {r.t[k + 1]!r} s)",
+                       where, "t")  # fmt: skip
+    if len(r.joint_names) != n:
+        raise LogError(f"expected {n} joint names, got {len(r.joint_names)}", where, "joint_names")
+    if r.noise_std is not None and (r.noise_std.shape != (n,) or not np.all(np.isfinite(r.noise_std))
+                                    or np.any(r.noise_std < 0)):  # fmt: skip
+        raise LogError(f"expected {n} finite values >= 0 [N*m], got {r.noise_std}", where, "tau_noise_std")
+    return r
+
+
+def _read_csv(path: Path, joint_names: tuple[str, ...] | None) -> Recording:
+    try:
+        with path.open(newline="") as fh:
+            rows = list(csv.reader(fh))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise LogError(f"not a readable CSV file: {exc}", path) from exc
+    if len(rows) < 2:
+        raise LogError("expected a header row and at least one data row", path)
+    header = [h.strip() for h in rows[0]]
+    col = {h: k for k, h in enumerate(header)}
+    tcol = next((c for c in CSV_TIME if c in col), None)
+    if tcol is None:
+        raise LogError(f"no time column ({' or '.join(CSV_TIME)}); header: {header}", path, "t")
+    names = joint_names or _names(max(len(header), 1))
+
+    def column(kind: str, i: int) -> str | None:
+        for form in CSV_COLUMNS[kind]:
+            name = form.format(i=i, J=names[i - 1] if i <= len(names) else f"arm_joint_{i}")
+            if name in col:
+                return name
+        return None
+
+    n = 0
+    while column("q", n + 1) is not None:
+        n += 1
+    if n == 0:
+        raise LogError(f"no position column (q1 or {names[0]}_position); header: {header}", path, "q1")
+    cols: dict[str, list[str | None]] = {k: [column(k, i) for i in range(1, n + 1)] for k in CSV_COLUMNS}
+    for kind in ("tau", "q"):
+        missing = [CSV_COLUMNS[kind][0].format(i=i + 1) for i, c in enumerate(cols[kind]) if c is None]
+        if missing:
+            raise LogError(f"missing column(s) {', '.join(missing)} (n = {n} joints)", path, missing[0])
+    present = [c is not None for c in cols["dq"]]
+    if any(present) and not all(present):
+        missing = [f"dq{i + 1}" for i, p in enumerate(present) if not p]
+        raise LogError(f"velocities must be given for all joints or none; missing {', '.join(missing)}",
+                       path, missing[0])  # fmt: skip
+    wanted = [tcol, *cols["q"], *(cols["dq"] if all(present) else []), *cols["tau"]]
+    idx = [col[c] for c in wanted]  # type: ignore[index]
+    data = np.empty((len(rows) - 1, len(idx)))
+    for r, row in enumerate(rows[1:]):
+        if len(row) < len(header):
+            raise LogError(f"line {r + 2}: expected {len(header)} values, got {len(row)}", path)
+        for c, k in enumerate(idx):
+            try:
+                data[r, c] = float(row[k])
+            except ValueError:
+                raise LogError(f"line {r + 2}: not a number: {row[k]!r}", path, wanted[c]) from None
+    q = data[:, 1 : 1 + n]
+    dq = data[:, 1 + n : 1 + 2 * n] if all(present) else None
+    tau = data[:, -n:]
+    return _checked(Recording(data[:, 0], q, dq, tau, tuple(names[:n]), str(path)))
+
+
+def save_csv(recording: object, path: str | Path) -> Path:
+    """Write a recording as the CSV that :func:`load_recording` reads (``t, q1.., dq1.., tau1..``).
+
+    Numbers are written with 17 significant digits (exact round trip).
+    """
+    r = load_recording(recording)
+    n = r.n
+    header = ["t", *[f"q{i}" for i in range(1, n + 1)]]
+    parts = [r.t[:, None], r.q]
+    if r.dq is not None:
+        header += [f"dq{i}" for i in range(1, n + 1)]
+        parts.append(r.dq)
+    header += [f"tau{i}" for i in range(1, n + 1)]
+    parts.append(r.tau)
+    path = Path(path)
+    np.savetxt(path, np.hstack(parts), delimiter=",", header=",".join(header), comments="", fmt="%.17g")
+    return path
