@@ -1,5 +1,6 @@
-"""The package installs as a wheel (not editable): it finds its URDFs inside the installation and
-its compiled kernels (control.core.fastpath._ext, built into the wheel) load there."""
+"""The package installs as a wheel (not editable): it finds its URDFs inside the installation,
+its compiled kernels (control.core.fastpath._ext, built into the wheel) load there, and its
+``youbot`` console script has every command."""
 
 from __future__ import annotations
 
@@ -45,3 +46,10 @@ def test_wheel_installs_and_loads_from_another_directory(tmp_path):
     assert Path(out[3]).is_relative_to(venv), out[3]
     assert Path(out[0]).is_file()
     assert Path(out[0]).is_relative_to(venv), out[0]
+    # the wheel ships the console script with every command of the table
+    from control.apps.cli import COMMANDS
+
+    usage = subprocess.run([str(venv / "bin" / "youbot"), "--help"], cwd=elsewhere, check=True,
+                           capture_output=True, text=True).stdout  # fmt: skip
+    listed = {line.split()[0] for line in usage.splitlines() if line.startswith("    ") and line.split()}
+    assert {c.NAME for c in COMMANDS} <= listed, sorted({c.NAME for c in COMMANDS} - listed)

@@ -25,8 +25,8 @@ import pytest
 import youbot_model as ym
 from control.core import fastpath
 from control.core.adaptive import SUBNET_TORQUES_NN, AdaptiveController
-from control.sim.plants import STRIBECK_STATIC_RATIO, STRIBECK_VELOCITY, PinocchioPlant
 from control.experiments.scenarios import frantic_reference, run_scenario
+from control.sim.plants import STRIBECK_STATIC_RATIO, STRIBECK_VELOCITY, PinocchioPlant
 from youbot_model.exceptions import OptionError, UnknownNameError
 from youbot_model.perturb import perturbed_model
 
@@ -188,8 +188,8 @@ def test_compiled_equals_python_over_many_steps(record):
 def test_weights_stay_bounded_over_a_long_noise_free_run():
     """60 s of frantic with ±50 % parameter error and Stribeck friction: every weight bounded,
     the NN weights settled (their norms move < 5 % over the last 20 s), the error small."""
-    from control.sim.plants import make_plant
     from control.experiments.scenarios import NN_OPTIONS, get, make_controller
+    from control.sim.plants import make_plant
     from control.sim.simulation import SimConfig, simulate
 
     robot = _robot()

@@ -15,8 +15,8 @@ import youbot_model as ym
 from control.core.adaptive import AdaptiveController
 from control.core.baselines import PDGravity
 from control.core.observer import ContactDetector, MomentumObserver, tool_force
-from control.sim.plants import PinocchioPlant
 from control.experiments.scenarios import CIRCLE_PUSH, run_scenario
+from control.sim.plants import PinocchioPlant
 from youbot_model.exceptions import OptionError, ShapeError
 
 ROOT = Path(__file__).resolve().parents[1]

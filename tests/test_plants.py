@@ -300,7 +300,7 @@ def test_friction_torque_is_the_friction_law(mode):
     model = _friction_model(mode)
     law_name = "stribeck" if mode == "stribeck" else "coulomb"
     p = PinocchioPlant(model, friction=law_name)
-    law = p.friction
+    law = p.true_friction
     assert isinstance(law, FrictionLaw) and law.law == law_name
     d, f, w = model.damping, model.friction, p.coulomb_width
     v = np.array([0.3, -2e-3, 4e-4, -0.05, 1.0])

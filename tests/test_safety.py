@@ -195,8 +195,8 @@ def test_non_finite_torque_and_controller_error_hold(models):
         np.testing.assert_allclose(tau, _gravity(believed, q), atol=1e-12)
         assert safe.counts[kind] == 1
     assert safe.counts["hold"] == 2 and safe.counts["resume"] == 1 and len(inner.calls) == 3
-    strict = SafeController(Scripted(model.nv, [nan]), believed, period=T, policy="raise")
-    strict._q_good = q
+    strict = SafeController(Scripted(model.nv, [np.zeros(model.nv), nan]), believed, period=T, policy="raise")
+    strict.torque(q, dq, qd, dqd, ddqd, T)  # a good step first: there is a configuration to hold
     with pytest.raises(SafetyError) as exc:
         strict.torque(q, dq, qd, dqd, ddqd, T)
     assert exc.value.event.kind == "non_finite_torque"
@@ -319,9 +319,9 @@ def test_a_cartesian_loop_holds_on_a_nan_sample_the_guidance_never_sees():
     """circle90 (Cartesian, thesis ch. 4) with a NaN encoder reading at two periods: the
     guidance would raise on it; through guided_targets the SafeController holds and resumes,
     the run completes, every torque finite and within the limits."""
+    from control.core.guidance import JacobianGuidance
     from control.experiments import scenarios
     from control.experiments.faults import Corrupt
-    from control.core.guidance import JacobianGuidance
     from control.sim.plants import make_plant
     from control.sim.simulation import SimConfig, simulate
 

@@ -11,8 +11,8 @@ gripper and the base.  :func:`load_params` refuses a file that is not physically
 from __future__ import annotations
 
 import math
-from importlib import resources
 from collections.abc import Iterable
+from importlib import resources
 from pathlib import Path
 from typing import Any, SupportsFloat
 

@@ -136,15 +136,16 @@ class PoEModel:
         if not 0 <= n_tool <= n:
             raise ShapeError(f"n_tool: expected 0 … {n}, got {self.n_tool}")
         put("n_tool", n_tool)
-        self._precompute()
+        self._precompute(tuple(types))
 
     def _put(self, name: str, value: Any) -> None:
         object.__setattr__(self, name, value)
 
-    def _precompute(self) -> None:
+    def _precompute(self, joint_types: tuple[str, ...]) -> None:
+        """Fill ``_W, _W2, _c, _a`` from the twists and the (checked) joint types."""
         v, w = self.twists[:3].T, self.twists[3:].T  # (n, 3) each
         W = np.array([screws.hat(wi) for wi in w]).reshape(-1, 3, 3)
-        rev = np.array([t == "revolute" for t in self.joint_types], dtype=bool)
+        rev = np.array([t == "revolute" for t in joint_types], dtype=np.bool_)
         self._put("_W", _frozen(W))
         self._put("_W2", _frozen(W @ W))
         self._put("_c", _frozen(_cross(w.T, v.T).T))

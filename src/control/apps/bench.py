@@ -4,7 +4,9 @@ Times the adaptive control step, its parts and one plant step against the numpy 
 of the thesis' formulas, on the 5-joint arm and the 8-joint mobile model, then the closed loop of
 ``frantic`` on both plants (:mod:`control.experiments.bench`), and prints the table; ``--json
 FILE`` writes every number.  ``--quick`` proves that it runs (a few calls; not a measurement).
-Exit status 0, 2 for a user error.
+``--against DIR`` compares with another checkout side by side: both benchmarks, interleaved
+``--rounds`` times in one run (:mod:`control.experiments.bench.compare`), and the ratio of every
+median.  Exit status 0, 2 for a user error.
 """
 
 from __future__ import annotations
@@ -14,7 +16,8 @@ import json
 import sys
 from pathlib import Path
 
-from control.apps.parser import arg_type, non_negative_int, positive_float
+from control.apps.parser import arg_type, non_negative_int, positive_float, positive_int
+from control.sim.logs import jsonable
 
 __all__ = ["HELP", "NAME", "add_arguments", "run"]
 
@@ -38,12 +41,46 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="model variant(s) (default fixed and planar)")  # fmt: skip
     p.add_argument("--profile", type=non_negative_int, default=0, metavar="N",
                    help="also print the top N cProfile entries (control step, frantic loop)")  # fmt: skip
+    p.add_argument("--against", metavar="DIR",
+                   help="compare with the checkout at DIR (its tools/bench.py, its src/), interleaved")
+    p.add_argument("--rounds", type=positive_int, default=3,
+                   help="with --against: benchmarks of each side (default 3)")
+
+
+def _forwarded(args: argparse.Namespace) -> list[str]:
+    """The timing options, for both sides of ``--against``."""
+    out = ["--quick"] if args.quick else []
+    if args.repeat is not None:
+        out += ["--repeat", str(args.repeat)]
+    if args.sim_duration is not None:
+        out += ["--sim-duration", repr(args.sim_duration)]
+    for b in args.base or ():
+        out += ["--base", b]
+    return out
+
+
+def _side_by_side(args: argparse.Namespace) -> int:
+    from control.experiments.bench.compare import compare, render_comparison, side_by_side
+
+    if args.json:
+        Path(args.json).parent.resolve(strict=True)  # a bad folder fails now, not after the run
+    old, new = side_by_side(args.against, args.rounds, _forwarded(args),
+                            log=lambda s: print(s, file=sys.stderr, flush=True))  # fmt: skip
+    rows = compare(old, new)
+    print(render_comparison(rows, args.rounds))
+    if args.json:
+        doc = {"baseline": str(args.against), "rounds": args.rounds, "baseline_runs": old,
+               "current_runs": new, "comparison": [{**r._asdict(), "ratio": r.ratio} for r in rows]}
+        Path(args.json).write_text(json.dumps(jsonable(doc), indent=1) + "\n")
+    return 0
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the benchmark, print the report, write ``--json``; 0."""
+    """Run the benchmark (or the side-by-side comparison), print the report, write ``--json``; 0."""
     from control.experiments import bench
 
+    if args.against:
+        return _side_by_side(args)
     res = bench.run(quick=args.quick, repeat=args.repeat, sim_duration=args.sim_duration,
                     bases=tuple(args.base or ("fixed", "planar")), profile=args.profile,
                     log=lambda s: print(s, file=sys.stderr, flush=True))  # fmt: skip

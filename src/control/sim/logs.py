@@ -260,8 +260,9 @@ def load_log(source: object) -> Log:
 
     Args:
         source: a ``log.npz`` path, a folder holding ``log.npz`` (and ``result.json``), a
-            :class:`~control.sim.simulation.SimResult` or :class:`~control.experiments.kinematic.KinematicResult`
-            (``.log`` and ``.metrics``), a mapping of arrays, or a :class:`Log` (returned as is).
+            :class:`~control.sim.simulation.SimResult` or
+            :class:`~control.experiments.kinematic.KinematicResult` (``.log`` and ``.metrics``), a
+            mapping of arrays, or a :class:`Log` (returned as is).
 
     Raises:
         LogError: no such file, not a readable archive (e.g. truncated), a missing or

@@ -16,7 +16,6 @@ import warnings
 
 import tornado.web
 
-
 with warnings.catch_warnings():  # meshcat 0.3.2 imports pyzmq's deprecated zmq.eventloop.ioloop
     warnings.simplefilter("ignore", DeprecationWarning)
     from meshcat.servers import zmqserver

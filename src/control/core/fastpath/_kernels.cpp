@@ -885,7 +885,7 @@ class GuidanceKernel {
 // ---------------------------------------------------------------------------------------------
 // Plant integration (control/sim/plants/pinocchio.py: PinocchioPlant's integrator, q ∈ ℝⁿ, no
 // external wrenches), with the friction law of control/sim/plants/friction.py: the smoothed
-// Coulomb (or Stribeck) level and its linearly-implicit treatment, linearised_friction there
+// Coulomb (or Stribeck) level and its linearly-implicit treatment (FrictionLaw.implicit_terms)
 // ---------------------------------------------------------------------------------------------
 
 class PlantKernel {

@@ -11,7 +11,6 @@ once).
 from __future__ import annotations
 
 import math
-import numbers
 
 import numpy as np
 
@@ -19,7 +18,7 @@ from control.core.trajectories.checks import as_limits, as_nonnegative, as_time
 from control.core.trajectories.profiles import cell_maxima, smooth_step
 from control.core.trajectories.samples import JointSample
 from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError, UnknownNameError
-from youbot_model.validation import as_positive, as_vector
+from youbot_model.validation import as_positive, as_seed, as_vector, is_integer
 
 __all__ = ["Excitation"]
 
@@ -130,12 +129,12 @@ class Excitation:
         self.vmax = as_limits(vmax, n, "vmax", "rad/s")
         self.amax = as_limits(amax, n, "amax", "rad/s^2")
         self.period = as_positive(period, "period", "s")
-        if isinstance(harmonics, bool) or not isinstance(harmonics, numbers.Integral) or harmonics < 1:
+        # is_integer, not isinstance(harmonics, numbers.Integral): typeshed's int is no Integral,
+        # so mypy would take that test as always false and the rest of __init__ as unreachable
+        if not is_integer(harmonics) or harmonics < 1:
             raise OptionError(f"harmonics: expected an integer >= 1, got {harmonics!r}")
         self.harmonics = int(harmonics)
-        if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
-            raise OptionError(f"seed: expected an integer >= 0, got {seed!r}")
-        self.seed = int(seed)
+        self.seed = as_seed(seed, "seed")
         self.margin = as_nonnegative(margin, "margin", "1")
         if self.margin >= 0.5:
             raise OptionError(f"margin: expected a fraction in [0, 0.5), got {margin!r}")

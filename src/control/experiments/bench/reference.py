@@ -102,13 +102,16 @@ class ReferenceStep:
 def reference_plant_step(pm: poe.PoEModel, state: list[np.ndarray], tau: np.ndarray, h: float,
                          width: float) -> None:  # fmt: skip
     """One substep of PinocchioPlant's scheme on the Lagrangian formulas (state updated in place)."""
+    damping, friction = pm.damping, pm.friction
+    if damping is None or friction is None:  # PoEModel.__post_init__ fills both in
+        raise ValueError("pm: a PoEModel without damping or friction coefficients")
     q, v, a = state
     qm = q + 0.5 * h * v
     vm = v + 0.5 * h * a
     M, C, g = lagrange.dynamics_matrices(pm, qm, vm)
     t = np.tanh(v / width)
-    D = pm.damping + pm.friction / width * (1.0 - t * t)
-    rhs = h * (tau - C @ vm - g - pm.damping * v - pm.friction * t)
+    D = damping + friction / width * (1.0 - t * t)
+    rhs = h * (tau - C @ vm - g - damping * v - friction * t)
     dv = np.linalg.solve(M + h * np.diag(D), rhs)
     vn = v + dv
     state[0], state[1], state[2] = qm + 0.5 * h * vn, vn, dv / h

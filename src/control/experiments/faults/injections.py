@@ -61,7 +61,7 @@ class DelayOne:
     """``actuator`` hook: the torque applied in period k is the command of period k − 1 (the first
     command is applied at once: the driver starts from it)."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.prev: np.ndarray | None = None
 
     def __call__(self, k: int, t: float, tau: np.ndarray) -> np.ndarray:

@@ -99,9 +99,17 @@ def simulate_fault(fault: Fault, plant: str, duration: float, seed: int, matrix:
     return FaultRun(res, safe, err, robot, believed, ref, time.perf_counter() - t0)
 
 
+def _completed(run: FaultRun) -> SimResult:
+    """The result of a run that completed (one that raised has no log to measure)."""
+    if run.result is None:
+        raise ValueError(f"the run stopped with {run.error!r}: it has no log to measure")
+    return run.result
+
+
 def _log_metrics(run: FaultRun) -> dict[str, Any]:
     """Figures measured from the log (independent of the SafeController's own counters)."""
-    log, m = run.result.log, run.result.metrics
+    result = _completed(run)
+    log, m = result.log, result.metrics
     model = run.robot.model
     lo, hi = model.lowerPositionLimit, model.upperPositionLimit
     q, q_d = log["q"], log["q_d"]
@@ -133,7 +141,8 @@ def _context(run: FaultRun, ref_run: FaultRun, duration: float) -> Context:
     else:
         samples = [ref.sample(float(t)) for t in times]
         Q, DQ, DDQ = (np.array([getattr(x, f) for x in samples]) for f in ("q", "dq", "ddq"))
-    log = ref_run.result.log
+    ref_result = _completed(ref_run)
+    log = ref_result.log
     tau, qs = log["tau"], log["q"]
     data = model.createData()
     du = 0.0
@@ -141,7 +150,7 @@ def _context(run: FaultRun, ref_run: FaultRun, duration: float) -> Context:
         M = symmetrised(pin.crba(model, data, qs[i]))
         du = max(du, float(np.abs(np.linalg.solve(M, tau[i] - tau[i - 1])).max()))
     lam, k = float(run.safety.controller.gains.lam), float(run.safety.controller.gains.kv)
-    e_ref = ref_run.result.metrics["max_joint_error_rad"]
+    e_ref = ref_result.metrics["max_joint_error_rad"]
     return Context(model, run.believed, sampled_loop(lam, k, PERIOD), PERIOD, duration, times, Q, DQ, DDQ,
                    e_ref, du, run.safety, log)  # fmt: skip
 

@@ -53,6 +53,8 @@ class KinematicLog:
             c, sn = math.cos(pose[2]), math.sin(pose[2])
             Rb = np.array([[c, -sn, 0.0], [sn, c, 0.0], [0.0, 0.0, 1.0]])
             Jf = np.vstack((Rb @ Jf[:3], Rb @ Jf[3:]))
+            if self.base is None:
+                raise ValueError("record: a base pose for a log made with moving=False")
             self.base[k] = pose
         self.J[k] = Jf
         self.k += 1

@@ -155,7 +155,8 @@ def _circle_metrics(res: KinematicResult, revolutions: int, period: float) -> di
         maxima = np.array([x for x in per_p[1:] if x is not None])
         med = float(np.median(maxima))
         out["spike_ratio"] = float(maxima.max() / med) if med > 0 else math.inf
-        out["stable"] = bool(per_p[-1] <= 10.0 * med)
+        last = per_p[-1]  # None only if the last revolution has no logged row
+        out["stable"] = last is not None and bool(last <= 10.0 * med)
     return out
 
 
@@ -288,7 +289,7 @@ def freedoms_pose_tracking(
     pin.framesForwardKinematics(m, d, q)
     axis = unrealisable_rotation_axis(J_arm) + np.array([1.0, 0.0, 0.0])
     traj = SwayingPose(d.oMf[fid].translation, d.oMf[fid].rotation, (0.04, -0.03, 0.02), axis, angle, period)
-    gains = {"log_every": log_every, "omega": omega, "zeta": zeta}
+    gains: dict[str, Any] = {"log_every": log_every, "omega": omega, "zeta": zeta}
     guidance = JacobianGuidance(robot, base="freedoms")
     res = simulate_kinematic(robot, traj, duration, dt, guidance, q0=q, **gains)
     fixed = ym.load("fixed", "kuka")

@@ -169,7 +169,7 @@ def simulate_kinematic(
         of each status flag ``first_<FLAG>_s`` (or None), ``wall_time_s``,
         ``us_per_update`` (wall time per guidance update).
     """
-    m = getattr(model, "model", model)
+    m: pin.Model = getattr(model, "model", model)
     duration = as_positive(duration, "duration", "s")
     dt = as_positive(dt, "dt", "s", upper=duration)
     if not (isinstance(log_every, int) and log_every >= 1):

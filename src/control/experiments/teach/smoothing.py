@@ -258,7 +258,7 @@ def smooth_within_limits(t: object, q: object, limits: Limits, cutoff: float = C
                           f"[{lo[j]:.4g}, {hi[j]:.4g}] rad")  # fmt: skip
     out = np.maximum(lo - q, q - hi)  # > 0: outside the limits by this much [rad]
     if np.any(out > tolerance):
-        i, j = np.unravel_index(int(np.argmax(out)), out.shape)
+        i, j = map(int, np.unravel_index(int(np.argmax(out)), out.shape))
         n_bad = int(np.count_nonzero(out > tolerance))
         raise LogError(f"joint {j}: sample {i} (t = {t[i]:.6g} s) is q = {q[i, j]:.6g} rad, "
                        f"{out[i, j]:.3g} rad outside its limits [{lo[j]:.6g}, {hi[j]:.6g}] rad ({n_bad} "

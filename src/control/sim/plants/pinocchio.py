@@ -342,7 +342,7 @@ class PinocchioPlant(Plant):
         return self._law.torque(as_vector(dq, self.nv, "dq", "rad/s or m/s"))
 
     @property
-    def friction(self) -> FrictionLaw:
+    def true_friction(self) -> FrictionLaw:
         """The plant's true friction law (coefficients times ``friction_scale``), as its
         integrators use it."""
         return self._law
