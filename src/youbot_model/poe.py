@@ -34,6 +34,7 @@ from youbot_model.exceptions import (
     UnknownNameError,
     UnsupportedModelError,
 )
+from youbot_model.models import as_model
 from youbot_model.validation import as_matrix, as_vector
 
 __all__ = [
@@ -441,7 +442,7 @@ def extract(
     """
     import pinocchio as pin  # the only place Pinocchio is used
 
-    model = getattr(model, "model", model)
+    model = as_model(model)
     types = _joint_types(model)
     q0 = pin.neutral(model) if q_ref is None else as_vector(q_ref, model.nq, "q_ref", "rad or m")
     tool_id = _frame_id(model, tool_frame)

@@ -86,6 +86,7 @@ from control.core.controller import StepInfo, TorqueController
 from control.core.gains import SHAPINGS, GainDesign, adaptation_gains, design_gains, parameter_scales
 from youbot_model import dynamics
 from youbot_model.exceptions import OptionError, ShapeError, UnknownNameError
+from youbot_model.models import as_model
 from youbot_model.validation import as_seed, is_integer, is_real
 
 __all__ = ["STRUCTURES", "SUBNETS", "SUBNET_TORQUES", "SUBNET_TORQUES_NN", "AdaptiveController",
@@ -116,9 +117,10 @@ class AdaptiveController(TorqueController):
         tau = ctrl.torque(q, dq, q_d, dq_d, ddq_d, 1e-3)  # every period
     """
 
-    def __init__(self, model: pin.Model, init: object = "nominal", effort_limit: object = None,
+    def __init__(self, model: object, init: object = "nominal", effort_limit: object = None,
                  **options: object):  # fmt: skip
         super().__init__(model, effort_limit)
+        model = self.model  # a RobotWrapper's model
         unknown = set(options) - set(AdaptiveOptions.__dataclass_fields__)
         if unknown:
             raise UnknownNameError("option", sorted(unknown)[0], sorted(AdaptiveOptions.__dataclass_fields__))
@@ -166,6 +168,8 @@ class AdaptiveController(TorqueController):
             if init == "zero":
                 return model, np.zeros(dynamics.n_parameters(model))
             raise UnknownNameError("init", init, ("nominal", "zero", "<pinocchio.Model>", "<vector>"))
+        if not isinstance(init, (str, pin.Model)) and isinstance(getattr(init, "model", None), pin.Model):
+            init = as_model(init, "init")  # a RobotWrapper of the believed robot
         if isinstance(init, pin.Model):
             if init.nv != model.nv or init.njoints != model.njoints:
                 raise ShapeError(f"init model: expected {model.nv} joints, got {init.nv}")

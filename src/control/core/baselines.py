@@ -34,9 +34,10 @@ class GravityCompensation(TorqueController):
         coulomb_width: w [rad/s] of the smoothed sign.
     """
 
-    def __init__(self, model: pin.Model, friction: bool = False, coulomb_width: float = 0.05,
+    def __init__(self, model: object, friction: bool = False, coulomb_width: float = 0.05,
                  effort_limit: object = None):  # fmt: skip
         super().__init__(model, effort_limit)
+        model = self.model  # a RobotWrapper's model
         self.friction = bool(friction)
         self.coulomb_width = as_positive(coulomb_width, "coulomb_width", "rad/s")
 
@@ -62,9 +63,10 @@ class PDGravity(TorqueController):
         bandwidth: ω [rad/s]; zeta: damping ratio.
     """
 
-    def __init__(self, model: pin.Model, bandwidth: float = 150.0, zeta: float = 1.0,
+    def __init__(self, model: object, bandwidth: float = 150.0, zeta: float = 1.0,
                  effort_limit: object = None):  # fmt: skip
         super().__init__(model, effort_limit)
+        model = self.model  # a RobotWrapper's model
         self.bandwidth = as_positive(bandwidth, "bandwidth", "rad/s", upper=1e5)
         self.zeta = as_positive(zeta, "zeta")
 
@@ -91,10 +93,11 @@ class ComputedTorque(TorqueController):
         friction: also feed forward the model's friction along q̇_d (default off).
     """
 
-    def __init__(self, model: pin.Model, bandwidth: float = 150.0, zeta: float = 1.0,
+    def __init__(self, model: object, bandwidth: float = 150.0, zeta: float = 1.0,
                  friction: bool = False, coulomb_width: float = 0.05,
                  effort_limit: object = None):  # fmt: skip
         super().__init__(model, effort_limit)
+        model = self.model  # a RobotWrapper's model
         self.bandwidth = as_positive(bandwidth, "bandwidth", "rad/s", upper=1e5)
         self.zeta = as_positive(zeta, "zeta")
         self.friction = bool(friction)

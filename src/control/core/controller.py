@@ -19,9 +19,9 @@ import operator
 from typing import NamedTuple
 
 import numpy as np
-import pinocchio as pin
 
 from youbot_model.exceptions import NonFiniteError, OptionError
+from youbot_model.models import as_model
 from youbot_model.validation import as_float_vector, as_vector
 
 __all__ = ["PERIOD_RANGE", "StepInfo", "TorqueController", "check_period"]
@@ -67,7 +67,8 @@ class TorqueController:
         saturate: clip the torque at the limits (True, the safe default) or return the demand.
     """
 
-    def __init__(self, model: pin.Model, effort_limit: object = None, saturate: bool = True):
+    def __init__(self, model: object, effort_limit: object = None, saturate: bool = True):
+        model = as_model(model)
         if model.nq != model.nv:
             raise OptionError(
                 f"controllers need nq == nv (revolute/prismatic joints), got nq={model.nq}, "

@@ -30,6 +30,7 @@ import pinocchio as pin
 
 from youbot_model import dynamics
 from youbot_model.exceptions import OptionError
+from youbot_model.models import as_model
 from youbot_model.validation import as_positive
 
 __all__ = [
@@ -115,7 +116,7 @@ def spectral_radius(lam: float, k: float, period: float, delay_steps: int = 0) -
     return float(np.abs(np.linalg.eigvals(sampled_error_matrix(lam, k, period, delay_steps))).max())
 
 
-def diagonal_mode_spread(model: pin.Model, n_samples: int = 64, seed: int = 0,
+def diagonal_mode_spread(model: object, n_samples: int = 64, seed: int = 0,
                          q0: np.ndarray | None = None) -> float:  # fmt: skip
     """max eigenvalue of M(q)⁻¹ D over random configurations q inside the limits.
 
@@ -124,6 +125,7 @@ def diagonal_mode_spread(model: pin.Model, n_samples: int = 64, seed: int = 0,
     ``D = diag M(q0)`` (gains tuned once, at ``q0`` [rad]).
     """
     rng = np.random.default_rng(seed)
+    model = as_model(model)
     data = model.createData()
     lo = np.clip(model.lowerPositionLimit, -np.pi, np.pi)
     hi = np.clip(model.upperPositionLimit, -np.pi, np.pi)
@@ -269,6 +271,7 @@ def adaptation_gains(
         adaptation_time: τ_a [s], the fastest allowed weight time constant (≫ the period).
     """
     rng = np.random.default_rng(seed)
+    model = as_model(model)
     data = model.createData()
     lo = np.clip(model.lowerPositionLimit, -np.pi, np.pi)
     hi = np.clip(model.upperPositionLimit, -np.pi, np.pi)

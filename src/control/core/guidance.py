@@ -106,6 +106,7 @@ from control.core.task_space import (
 from control.core.trajectories import CartesianSample
 from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import NonFiniteError, OptionError, UnknownNameError
+from youbot_model.models import as_model
 from youbot_model.validation import as_positive, as_vector
 
 __all__ = [
@@ -204,7 +205,7 @@ class JacobianGuidance:
         sample_rates: str = "world",
         fast: bool = True,
     ):
-        self.model = m = getattr(model, "model", model)
+        self.model = m = as_model(model)
         if not isinstance(m, pin.Model):
             raise OptionError(f"model: expected a Pinocchio Model/RobotWrapper, got {type(model).__name__}")
         if m.nq != m.nv:

@@ -11,6 +11,7 @@ import numpy as np
 import pinocchio as pin
 
 import youbot_model as ym
+from youbot_model.models import as_model
 from youbot_model.validation import as_vector
 
 __all__ = ["solve_pose"]
@@ -47,7 +48,7 @@ def solve_pose(
     Returns:
         ``(q, error)``: the configuration (nq,) and the final error norm [m, rad].
     """
-    m: pin.Model = getattr(model, "model", model)
+    m: pin.Model = as_model(model)
     d = m.createData()
     fid = m.getFrameId(tool_frame)
     q = as_vector(q_guess, m.nq, "q_guess", "rad").copy()

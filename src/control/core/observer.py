@@ -59,6 +59,7 @@ from control.core.adaptive import AdaptiveController
 from youbot_model import dynamics
 from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import OptionError
+from youbot_model.models import as_model
 from youbot_model.validation import as_positive, as_vector
 
 __all__ = ["ContactDetector", "ContactEvent", "MomentumObserver", "ObserverRun", "tool_force"]
@@ -89,7 +90,9 @@ class MomentumObserver:
     def __init__(self, model: object, bandwidth: float = 100.0, coulomb_width: float | None = None,
                  refresh: float = 0.02, model_time: float = 1.0):  # fmt: skip
         self.controller = model if isinstance(model, AdaptiveController) else None
-        base = self.controller.model if self.controller is not None else getattr(model, "model", model)
+        base = self.controller.model if self.controller is not None else model
+        if not isinstance(base, pin.Model) and isinstance(getattr(base, "model", None), pin.Model):
+            base = as_model(base)
         if not isinstance(base, pin.Model) or base.nq != base.nv:
             raise OptionError(f"model: expected an AdaptiveController or a Pinocchio model with nq == nv, "
                               f"got {type(model).__name__}")  # fmt: skip
@@ -300,10 +303,10 @@ class ContactDetector:
         return self.in_contact
 
 
-def tool_force(model: pin.Model, q: object, tau_ext: object, frame: str = TOOL_FRAME) -> np.ndarray:
+def tool_force(model: object, q: object, tau_ext: object, frame: str = TOOL_FRAME) -> np.ndarray:
     """The force [N] at the tool point, world axes, that explains ``tau_ext`` [N·m] best:
     ``argmin |J_vᵀ F − τ_ext|`` (a pure force at the tool; module docstring)."""
-    m = getattr(model, "model", model)
+    m = as_model(model)
     q = as_vector(q, m.nq, "q", "rad")
     tau_ext = as_vector(tau_ext, m.nv, "tau_ext", "N·m")
     if not m.existFrame(frame):
@@ -337,6 +340,7 @@ class ObserverRun:
                  frame: str = TOOL_FRAME, direction_window: float = 0.05, grace: float = 0.1,
                  recover: float = 3.0, observer_options: dict | None = None,
                  **detector_options: object):  # fmt: skip
+        model = as_model(model)
         src = controller if isinstance(controller, AdaptiveController) else model
         self.observer = MomentumObserver(src, **(observer_options or {}))
         detector_options.setdefault("coulomb", np.asarray(model.friction, dtype=np.float64).copy())

@@ -73,6 +73,7 @@ from control.core.adaptive import SUBNET_TORQUES
 from control.core.controller import PERIOD_RANGE, StepInfo, check_period
 from youbot_model.description import check_model_inertias
 from youbot_model.exceptions import OptionError, SafetyError, ShapeError, UnknownNameError, YoubotError
+from youbot_model.models import as_model
 from youbot_model.validation import as_float_vector, is_integer, is_real
 
 __all__ = ["KINDS", "MISSED_POLICIES", "POLICIES", "SafeController", "SafetyEvent"]
@@ -170,6 +171,7 @@ class SafeController:
         if not callable(getattr(controller, "torque", None)):
             raise OptionError(f"controller: expected an object with a torque(q, dq, q_d, dq_d, ddq_d, dt) "
                               f"method, got {type(controller).__name__}")  # fmt: skip
+        model = as_model(model) if not isinstance(model, pin.Model) and hasattr(model, "model") else model
         if not isinstance(model, pin.Model) or model.nq != model.nv:
             raise OptionError(f"model: expected a pinocchio.Model with nq == nv, got {model!r:.80}")
         check_model_inertias(model)  # the hold torque is its gravity: NaN or negative masses refused

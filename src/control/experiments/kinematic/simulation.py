@@ -22,6 +22,7 @@ from control.core.ik import solve_pose
 from control.core.trajectories import CartesianSample
 from control.experiments.kinematic.recording import KinematicLog, run_metrics
 from youbot_model.exceptions import OptionError
+from youbot_model.models import as_model
 from youbot_model.validation import as_positive, as_vector
 
 __all__ = ["DIVERGENCE", "KinematicResult", "simulate_kinematic"]
@@ -169,7 +170,7 @@ def simulate_kinematic(
         of each status flag ``first_<FLAG>_s`` (or None), ``wall_time_s``,
         ``us_per_update`` (wall time per guidance update).
     """
-    m: pin.Model = getattr(model, "model", model)
+    m: pin.Model = as_model(model)
     duration = as_positive(duration, "duration", "s")
     dt = as_positive(dt, "dt", "s", upper=duration)
     if not (isinstance(log_every, int) and log_every >= 1):
