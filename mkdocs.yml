@@ -4,6 +4,8 @@
 site_name: youBot adaptive torque control
 site_description: KUKA youBot model in Pinocchio, Jacobian guidance and adaptive torque control
 docs_dir: docs
+exclude_docs: |    # generated Markdown that pages include (pymdownx.snippets), not pages of their own
+  results/faults_summary.md
 strict: true
 validation:          # with --strict, each of these fails the build
   omitted_files: warn

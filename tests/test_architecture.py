@@ -117,3 +117,10 @@ def test_no_issue_numbers_or_outside_folders_in_code_and_docs():
     hits = [f"{p.relative_to(ROOT)}:{i}" for p in texts if p.is_file()
             for i, line in enumerate(p.read_text().splitlines(), 1) if pattern.search(line)]  # fmt: skip
     assert hits == []
+
+
+def test_every_public_module_has_an_api_reference_entry():
+    pages = "".join(p.read_text() for p in sorted((ROOT / "docs" / "api").glob("*.md")))
+    entries = set(re.findall(r"^::: ([\w.]+)$", pages, re.M))
+    public = {_name(p) for p in MODULES if not any(part.startswith("_") for part in _name(p).split("."))}
+    assert public - entries == set(), "modules missing from docs/api/*.md"

@@ -25,7 +25,11 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 DOCS = ROOT / "docs"
-PAGES = sorted(DOCS.rglob("*.md"))
+#: ``--8<-- "PATH"``: pymdownx.snippets includes PATH (relative to the checkout) into the page.
+_INCLUDE = re.compile(r'^--8<-- "([^"]+)"$', re.M)
+#: Generated Markdown that pages include (not pages themselves: mkdocs.yml excludes them).
+SNIPPETS = sorted({(ROOT / m).resolve() for p in DOCS.rglob("*.md") for m in _INCLUDE.findall(p.read_text())})
+PAGES = sorted(p for p in DOCS.rglob("*.md") if p.resolve() not in SNIPPETS)
 FILES = [README, *PAGES]
 #: Languages of the blocks that are shown, not run.
 SHELL = ("bash", "console", "text")
@@ -158,11 +162,20 @@ _SCHEME = re.compile(r"^[a-zA-Z][a-zA-Z0-9+.-]*:")
 
 
 def _prose(path: Path) -> str:
-    """The file without its fenced code blocks and inline code spans."""
+    """The file, with its snippets included, without its fenced code blocks and inline code spans."""
     text = path.read_text(encoding="utf-8")
+    text = _INCLUDE.sub(lambda m: (ROOT / m.group(1)).read_text(encoding="utf-8"), text)
     for b in _blocks(path):
         text = text.replace(b.code, "\n")
     return re.sub(r"(`+)(?:(?!\1).)+?\1", "", text, flags=re.S)
+
+
+def test_every_snippet_exists_and_is_excluded_from_the_pages():
+    config = (ROOT / "mkdocs.yml").read_text()
+    assert SNIPPETS, "the safety page includes the generated fault-matrix summary"
+    for snippet in SNIPPETS:
+        assert snippet.is_file(), snippet
+        assert f"  {snippet.relative_to(DOCS)}\n" in config.split("exclude_docs: |", 1)[1], snippet
 
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(ROOT)))
