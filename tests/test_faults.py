@@ -229,8 +229,9 @@ def _matrix_of(doc, name):
 
 
 def test_docs_table_is_the_tools_rendering_of_docs(doc):
-    """docs/results/faults.md is render_markdown of the committed faults.json and the fault-matrix
-    docs/results/faults_summary.md (included by docs/safety.md) its render_summary, the short form: the primary matrix's whole table
+    """docs/results/faults.md is render_markdown of the committed faults.json, and
+    docs/results/faults_summary.md (included by docs/safety.md) its render_summary, the short
+    form: the primary matrix's whole table
     and notes, and one line per other matrix with its totals, its failed faults and the link to
     the full tables."""
     assert (ROOT / "docs" / "results" / "faults.md").read_text() == F.render_markdown(doc)

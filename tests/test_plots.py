@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from control.viz import plots
 from control.sim.logs import load_log
+from control.viz import plots
 from viz_logs import synthetic_log
 from youbot_model.exceptions import LogError, OptionError, UnknownNameError
 

@@ -40,8 +40,8 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
-from control.viz import playback as viz
 from control.sim.logs import load_log
+from control.viz import playback as viz
 from viz_logs import synthetic_log
 from youbot_model.exceptions import LogError, OptionError
 

@@ -86,5 +86,5 @@ def run(args: argparse.Namespace) -> int:
                     log=lambda s: print(s, file=sys.stderr, flush=True))  # fmt: skip
     print(bench.report(res))
     if args.json:
-        Path(args.json).write_text(json.dumps(res, indent=1, default=float) + "\n")
+        Path(args.json).write_text(json.dumps(jsonable(res), indent=1) + "\n")
     return 0

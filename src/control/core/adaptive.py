@@ -117,10 +117,13 @@ class AdaptiveController(TorqueController):
         tau = ctrl.torque(q, dq, q_d, dq_d, ddq_d, 1e-3)  # every period
     """
 
+    _info: StepInfo | None  # the last step's, or None (see :attr:`info`)
+    _rows: np.ndarray | None  # the compiled kernel's output of the last step, until info reads it
+
     def __init__(self, model: object, init: object = "nominal", effort_limit: object = None,
                  **options: object):  # fmt: skip
         super().__init__(model, effort_limit)
-        model = self.model  # a RobotWrapper's model
+        m: pin.Model = self.model  # a RobotWrapper's model
         unknown = set(options) - set(AdaptiveOptions.__dataclass_fields__)
         if unknown:
             raise UnknownNameError("option", sorted(unknown)[0], sorted(AdaptiveOptions.__dataclass_fields__))
@@ -138,12 +141,12 @@ class AdaptiveController(TorqueController):
         if opt.coulomb_width <= 0 or not np.isfinite(opt.coulomb_width):
             raise OptionError(f"coulomb_width: expected a positive width [rad/s], got {opt.coulomb_width!r}")
         self.gains: GainDesign = design_gains(opt.bandwidth, opt.zeta, opt.period, shaping=opt.shaping,
-                                              model=model)  # fmt: skip
-        self._gain_model, pi0 = self._initial_parameters(model, init)
+                                              model=m)  # fmt: skip
+        self._gain_model, pi0 = self._initial_parameters(m, init)
         self._gain_data = self._gain_model.createData()
         self.pi_reference = dynamics.parameter_vector(self._gain_model)
         s = parameter_scales(self.pi_reference)
-        friction0 = (np.concatenate([model.damping, model.friction])
+        friction0 = (np.concatenate([m.damping, m.friction])
                      if opt.friction_init == "nominal" else np.zeros(2 * self.nv))  # fmt: skip
         s_f = np.repeat(np.asarray(opt.friction_scale, dtype=np.float64), self.nv)
         copies = 1 if opt.structure == "shared" else 3
@@ -183,8 +186,7 @@ class AdaptiveController(TorqueController):
     def _nn_setup(self) -> None:
         """Options, normalisation, output scaling and initial weights of the learned residual
         subnet (module docstring); ``self._nn`` is False when ``nn_hidden == 0``."""
-        opt, n = self.options, self.nv
-        L = opt.nn_hidden
+        opt, n, L = self.options, self.nv, self.options.nn_hidden
         if not (is_integer(L) and L >= 0):
             raise OptionError(f"nn_hidden: expected an integer >= 0 (hidden units; 0: off), got {L!r}")
         as_seed(opt.nn_seed, "nn_seed")
@@ -201,12 +203,11 @@ class AdaptiveController(TorqueController):
                 raise OptionError(f"{name}: expected a positive number or None, got {v!r}")
         if not isinstance(opt.nn_squash, (bool, np.bool_)):
             raise OptionError(f"nn_squash: expected True or False, got {opt.nn_squash!r}")
-        self._nn = L > 0
-        self._nn_squash = bool(opt.nn_squash)
+        self._nn, self._nn_squash = L > 0, bool(opt.nn_squash)
         if not self._nn:
             self.nn_W = self.nn_V = None
             return
-        m = self.model
+        m: pin.Model = self.model
         lo = np.asarray(m.lowerPositionLimit, dtype=np.float64)
         hi = np.asarray(m.upperPositionLimit, dtype=np.float64)
         finite = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
@@ -229,17 +230,15 @@ class AdaptiveController(TorqueController):
         #: coefficients [N·m·s/rad]), the output scaling of the Ŵ law (module docstring)
         damping = np.asarray(self._gain_model.damping, dtype=np.float64)
         self.nn_output_scale = np.diag(M_c) + opt.nn_damping_time * damping
-        ni = 5 * n
-        rng = np.random.default_rng(opt.nn_seed)
+        ni, rng = 5 * n, np.random.default_rng(opt.nn_seed)
         self._nn_V0 = np.ascontiguousarray(opt.nn_init_std * rng.standard_normal((ni + 1, L)))
         self._nn_W0 = np.zeros((L + 1, n))
-        self.nn_W, self.nn_V = self._nn_W0.copy(), self._nn_V0.copy()
+        #: Ŵ, V̂ (None when nn_hidden == 0): updated in place only (the compiled kernel holds them)
+        self.nn_W, self.nn_V = self._nn_W, self._nn_V = self._nn_W0.copy(), self._nn_V0.copy()
         self._nn_w_bound = (None if opt.nn_bound is None
                             else opt.nn_bound * self.effort_limit / math.sqrt(L + 1))  # fmt: skip
-        self._nn_xb = np.empty(ni + 1)
-        self._nn_xb[0] = 1.0
-        self._nn_sig = np.empty(L + 1)
-        self._nn_sig[0] = 1.0
+        self._nn_xb = np.ones(ni + 1)  # x̄: entry 0 the bias, the rest written by every step
+        self._nn_sig = np.ones(L + 1)  # σ: entry 0 the bias unit, the rest written by every step
 
     @property
     def nn_weights(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -247,7 +246,7 @@ class AdaptiveController(TorqueController):
         row 0 of each the bias; None when ``nn_hidden == 0``."""
         if not self._nn:
             return None
-        return self.nn_W.copy(), self.nn_V.copy()
+        return self._nn_W.copy(), self._nn_V.copy()
 
     def nn_input(self, q, dq, q_d, dq_d, ddq_d) -> np.ndarray:
         """x̄ = [1; (x − c)/s] for x = [q, q̇, q_d, q̇_d, q̈_d] (thesis eq. 46), a fresh array."""
@@ -269,16 +268,16 @@ class AdaptiveController(TorqueController):
     def _nn_forward(self, q, dq, q_d, dq_d, ddq_d) -> np.ndarray:
         """f̂_NN = Ŵᵀσ(V̂ᵀx̄) [N·m]; leaves x̄, σ and z = V̂ᵀx̄ in the buffers for the update."""
         xb, sig = self._fill_nn_input(q, dq, q_d, dq_d, ddq_d), self._nn_sig
-        z = xb @ self.nn_V
+        z = xb @ self._nn_V
         self._nn_z = z
         sig[1:] = 1.0 / (1.0 + np.exp(-z))
-        return sig @ self.nn_W
+        return sig @ self._nn_W
 
     def _nn_update(self, r: np.ndarray, dt: float) -> None:
         """One Euler step of the Lewis–Yeşildirek–Liu laws (module docstring), both layers from
         the weights before the step, then the ball projections."""
         opt = self.options
-        W, V, xb, sig, z = self.nn_W, self.nn_V, self._nn_xb, self._nn_sig, self._nn_z
+        W, V, xb, sig, z = self._nn_W, self._nn_V, self._nn_xb, self._nn_sig, self._nn_z
         s = sig[1:]
         sp = s * (1.0 - s)  # σ′ on the hidden units (the bias unit's row is zero)
         nr = math.sqrt(r.dot(r))
@@ -341,8 +340,9 @@ class AdaptiveController(TorqueController):
                 self._kernel.set_nn(float(opt.nn_gain_w), float(opt.nn_gain_v), float(opt.nn_kappa),
                                     self.nn_output_scale, self.nn_center, self._nn_inv_scale,
                                     np.zeros(0) if self._nn_w_bound is None else self._nn_w_bound,
-                                    float(opt.nn_v_bound or 0.0), self._nn_squash, self.nn_W,
-                                    self.nn_V)  # fmt: skip
+                                    float(opt.nn_v_bound or 0.0), self._nn_squash, self._nn_W,
+                                    self._nn_V)  # fmt: skip
+            self._kernel_shape = (self._kernel.rows, n)  # after set_nn: the rows count the nn row
 
     @property
     def compiled(self) -> bool:
@@ -360,7 +360,7 @@ class AdaptiveController(TorqueController):
     def kernel_output_shape(self) -> tuple[int, int]:
         """Shape ``(rows, nv)`` of the array the compiled kernel writes a step into (rows
         ``fastpath.ROW_*``: e, ė, r, τ, demand, saturated, then the per-part torques)."""
-        return (self._kernel.rows, self.nv)
+        return self._kernel_shape
 
     def record_kernel_step(self, flags: int, out: np.ndarray) -> np.ndarray:
         """Book a step of the compiled kernel (run by :meth:`torque`, or by the caller on
@@ -393,8 +393,8 @@ class AdaptiveController(TorqueController):
         super().reset()
         self.weights_vector = self._w0.copy()
         if self._nn:  # in place: the compiled kernel holds these arrays
-            self.nn_W[:] = self._nn_W0
-            self.nn_V[:] = self._nn_V0
+            self._nn_W[:] = self._nn_W0
+            self._nn_V[:] = self._nn_V0
         self._kv_fixed = None
 
     # ---------------------------------------------------------------- views
@@ -448,10 +448,10 @@ class AdaptiveController(TorqueController):
         Returns:
             (nv,) torque, finite and within the effort limits.
         """
-        if self._kernel is not None:  # it checks the values itself: only convert what is not an array
+        if (kernel := self._kernel) is not None:  # it checks the values: only convert what is not an array
             if not self.is_loop_call(q, dq, q_d, dq_d, ddq_d, dt):
                 q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)
-            return self._torque_compiled(q, dq, q_d, dq_d, ddq_d, dt)
+            return self._torque_compiled(kernel, q, dq, q_d, dq_d, ddq_d, dt)
         q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)
         lam = self._lam
         Kv = self._shaped_inertia(q)  # a fresh array: scaled in place
@@ -507,13 +507,13 @@ class AdaptiveController(TorqueController):
         self.info = StepInfo(e, de, r, tau, demand, sat, subnets)
         return tau
 
-    def _torque_compiled(self, q, dq, q_d, dq_d, ddq_d, dt) -> np.ndarray:
-        """:meth:`torque` in the compiled kernel: the same law, one call.  The kernel refuses
+    def _torque_compiled(self, kernel, q, dq, q_d, dq_d, ddq_d, dt) -> np.ndarray:
+        """:meth:`torque` in the compiled ``kernel``: the same law, one call.  The kernel refuses
         non-finite inputs and demands before it updates anything; the checks here then name the
         culprit.  :attr:`info` is built from the kernel's rows (e, ė, r, τ, demand, saturated,
         then the subnet torques) when it is read."""
-        out = np.empty(self.kernel_output_shape)
-        flags = self._kernel.step(q, dq, q_d, dq_d, ddq_d, dt, self.weights_vector, out)
+        out = np.empty(self._kernel_shape)
+        flags = kernel.step(q, dq, q_d, dq_d, ddq_d, dt, self.weights_vector, out)
         if flags & fastpath.A_NONFINITE:
             q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)  # raises for inputs
             self._finite_or_raise(np.full(self.nv, np.nan), (q, "q"), (dq, "dq"), (q_d, "q_d"),

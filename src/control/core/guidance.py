@@ -266,6 +266,8 @@ class JacobianGuidance:
         if self.base == "arm" and ("base_x" in present or "base_y" in present):
             raise OptionError("base='arm' is for fixed and yaw models; planar ones need 'moving'|'freedoms'")
         vidx = {n: m.joints[m.getJointId(n)].idx_v for n in names}
+        #: the planar base's velocity indices (base="moving"), else None
+        self._base_idx: np.ndarray | None
         if self.base == "moving":
             self._base_idx = np.array([vidx[n] for n in PLANAR_BASE])
             solved = [n for n in names if n not in PLANAR_BASE]
@@ -345,15 +347,17 @@ class JacobianGuidance:
     def last_tool_pose(self) -> pin.SE3:
         """The tool pose [m] in the reference frame (world, or B for ``base="moving"``) at the
         configuration of the last :meth:`update` (a copy)."""
-        if self._last_compiled:
-            return pin.SE3(self._kernel.last_pose())
+        kernel = self._kernel
+        if self._last_compiled and kernel is not None:
+            return pin.SE3(kernel.last_pose())
         return self.data.oMf[self._fid].copy()
 
     def last_jacobian(self) -> np.ndarray:
         """The world-aligned tool Jacobian (6, nv) [m/rad, rad/rad] of all the model's joints
         at the configuration of the last :meth:`update` (unweighted, a copy)."""
-        if self._last_compiled:
-            return self._kernel.last_jacobian()
+        kernel = self._kernel
+        if self._last_compiled and kernel is not None:
+            return kernel.last_jacobian()
         return pin.getFrameJacobian(self.model, self.data, self._fid, _LWA)
 
     def reset(self) -> None:
@@ -415,8 +419,9 @@ class JacobianGuidance:
         """
         q, dq = self._check_q(q, "q", "rad"), self._check_q(dq, "dq", "rad/s")
         p_d, R_d, v_d, w_d, a_d, dw_d = sample_fields(sample)
-        if self._kernel is not None and base_velocity is None and base_acceleration is None:
-            result = self._update_compiled(q, dq, sample, p_d, R_d, v_d, w_d, a_d, dw_d)
+        kernel = self._kernel
+        if kernel is not None and base_velocity is None and base_acceleration is None:
+            result = self._update_compiled(kernel, q, dq, sample, p_d, R_d, v_d, w_d, a_d, dw_d)
             if result is not None:
                 return result
         self._last_compiled = False
@@ -437,12 +442,12 @@ class JacobianGuidance:
             self._cancel_base(Jf, Bt, base_acceleration)
         return self._finish(q, J, Bt, pl, flags)
 
-    def _update_compiled(self, q, dq, sample, p_d, R_d, v_d, w_d, a_d, dw_d) -> GuidanceResult | None:
-        """:meth:`update` in the compiled kernel; None when the Python code must take over (a
-        joint predicted out of its limits with ``limits="redirect"``)."""
+    def _update_compiled(self, kernel, q, dq, sample, p_d, R_d, v_d, w_d, a_d, dw_d) -> GuidanceResult | None:
+        """:meth:`update` in the compiled kernel (:attr:`kernel`); None when the Python code must
+        take over (a joint predicted out of its limits with ``limits="redirect"``)."""
         X = np.empty(self.kernel_output_shape)
         e_x = np.empty(6)
-        fl = self._kernel.update(q, dq, p_d, R_d, v_d, w_d, a_d, dw_d, X, e_x, self._info)
+        fl = kernel.update(q, dq, p_d, R_d, v_d, w_d, a_d, dw_d, X, e_x, self._info)
         if fl & fastpath.G_NONFINITE:
             sample_fields(sample, full=True)  # raises, naming the field
             raise NonFiniteError("sample: overflow in the task error or rates")

@@ -53,6 +53,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from control.core.adaptive import AdaptiveController
@@ -210,14 +211,15 @@ class ContactDetector:
             (the smoothed signs of model and robot differ most there).
     """
 
-    def __init__(self, nv: int, k: float = 6.0, floor: object = 0.15, window: float = 0.02,
+    def __init__(self, nv: int, k: float = 6.0, floor: npt.ArrayLike = 0.15, window: float = 0.02,
                  band_time: float = 2.0, hold: int = 3, release: float = 0.3, max_duration: float = 2.0,
-                 warmup: float = 0.5, coulomb: object = 0.0, slow_speed: float = 0.02):  # fmt: skip
+                 warmup: float = 0.5, coulomb: npt.ArrayLike = 0.0, slow_speed: float = 0.02):  # fmt: skip
         if not (isinstance(nv, int) and nv >= 1):
             raise OptionError(f"nv: expected a positive joint count, got {nv!r}")
         self.nv = nv
         self.k = as_positive(k, "k")
-        fl = np.full(nv, float(floor)) if np.ndim(floor) == 0 else as_vector(floor, nv, "floor", "N·m")
+        fl = (np.full(nv, float(np.asarray(floor))) if np.ndim(floor) == 0
+              else as_vector(floor, nv, "floor", "N·m"))  # fmt: skip
         if np.any(fl <= 0) or not np.isfinite(fl).all():
             raise OptionError(f"floor: expected positive torques [N·m], got {floor!r}")
         self.floor = fl
@@ -229,7 +231,7 @@ class ContactDetector:
         self.release = as_positive(release, "release", upper=1.0)
         self.max_duration = as_positive(max_duration, "max_duration", "s")
         self.warmup = float(warmup)
-        cf = (np.full(nv, float(coulomb)) if np.ndim(coulomb) == 0
+        cf = (np.full(nv, float(np.asarray(coulomb))) if np.ndim(coulomb) == 0
               else as_vector(coulomb, nv, "coulomb", "N·m"))  # fmt: skip
         if np.any(cf < 0) or not np.isfinite(cf).all():
             raise OptionError(f"coulomb: expected friction levels >= 0 [N·m], got {coulomb!r}")

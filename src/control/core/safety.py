@@ -171,8 +171,8 @@ class SafeController:
         if not callable(getattr(controller, "torque", None)):
             raise OptionError(f"controller: expected an object with a torque(q, dq, q_d, dq_d, ddq_d, dt) "
                               f"method, got {type(controller).__name__}")  # fmt: skip
-        model = as_model(model) if not isinstance(model, pin.Model) and hasattr(model, "model") else model
-        if not isinstance(model, pin.Model) or model.nq != model.nv:
+        model = as_model(model)  # a Model or a RobotWrapper, else OptionError
+        if model.nq != model.nv:
             raise OptionError(f"model: expected a pinocchio.Model with nq == nv, got {model!r:.80}")
         check_model_inertias(model)  # the hold torque is its gravity: NaN or negative masses refused
         n = model.nv
@@ -230,10 +230,8 @@ class SafeController:
         self.policy, self.on_missed, self.recovery_samples = policy, on_missed, recovery_samples
         self.max_events = max_events
         # plain Python bounds: the checks run on floats (one list per vector, no numpy call)
-        self._q_lo = (lo - self.position_margin).tolist()
-        self._q_hi = (hi + self.position_margin).tolist()
-        self._r_lo = (lo + self.reference_margin).tolist()
-        self._r_hi = (hi - self.reference_margin).tolist()
+        self._q_lo, self._q_hi = (lo - self.position_margin).tolist(), (hi + self.position_margin).tolist()
+        self._r_lo, self._r_hi = (lo + self.reference_margin).tolist(), (hi - self.reference_margin).tolist()
         self._v_max = self.velocity_bound.tolist()
         self._lim = self.effort_limit.tolist()
         self._budget_dt = self.missed_budget * self.period
@@ -332,7 +330,7 @@ class SafeController:
             r, rv, g = qs[j], vs[j], gov[j]
             if g is None:
                 stop = r + rv * abs(rv) / (2 * a)
-                side = 1 if (r > hi[j] or stop > hi[j]) else -1 if (r < lo[j] or stop < lo[j]) else 0
+                side: float = 1 if (r > hi[j] or stop > hi[j]) else -1 if (r < lo[j] or stop < lo[j]) else 0
                 if not side:
                     continue
                 bound = hi[j] if side > 0 else lo[j]
@@ -423,6 +421,7 @@ class SafeController:
             bad = bad or self._bad(ref)
         else:
             self.reference = ref
+            q_r, dq_r, ddq_r = ref  # for the inner call below (bad is set on the other branch)
         tau = None
         if bad is None and self.holding:
             self._good_run += 1
@@ -432,7 +431,7 @@ class SafeController:
                 self._event(t, "resume", None, t - self._hold_t0,
                             f"{self._good_run} consecutive good samples: the controller resumes")  # fmt: skip
         if bad is None and not self.holding:
-            tau, bad = self._inner(t, q, dq, *self.reference, dt_inner)
+            tau, bad = self._inner(t, q, dq, q_r, dq_r, ddq_r, dt_inner)
         if tau is None:
             tau = self._hold(t, bad, q_d)
         else:

@@ -10,6 +10,7 @@ re-expression in the base frame for a moving base (:func:`express_in_base`).  Re
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -62,7 +63,7 @@ class TaskWeights:
             raise OptionError(f"task_weights: error_only needs a 6 x 6 diagonal, got {np.array2string(Wm)}")
         if not error_only and np.linalg.matrix_rank(Wm) < Wm.shape[0]:
             raise OptionError(f"task_weights: expected rank {Wm.shape[0]}, got\n{np.array2string(Wm)}")
-        self.W = Wm
+        self.W: np.ndarray = Wm
         self.error_only = bool(error_only)
         self.label = label
         #: True for the identity (the update skips the products)
@@ -204,7 +205,7 @@ def sample_fields(s: object, finite: bool = False, full: bool = False) -> tuple[
         ShapeError, NonFiniteError: the message names the field (``sample.v``, ...).
     """
     try:
-        fields = tuple(s)  # type: ignore[arg-type]
+        fields: tuple[Any, ...] = tuple(s)  # type: ignore[arg-type]
     except TypeError:
         fields = ()
     if len(fields) != 6:

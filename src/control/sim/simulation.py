@@ -67,7 +67,7 @@ class Disturbance:
                               f"wrench={self.wrench!r}, torque={self.torque!r}")  # fmt: skip
         if self.wrench is not None:
             as_vector(self.wrench, 6, "wrench", "N, N·m")
-        else:
+        elif self.torque is not None:  # (exactly one of them: checked above)
             as_vector(self.torque, np.size(self.torque), "torque", "N·m")  # its length: checked by the plant
         if not isinstance(self.frame, str):
             raise OptionError(f"frame: expected a frame name, got {self.frame!r}")
@@ -203,7 +203,9 @@ class _Blocks:
 
     def __init__(self, reference: Any, period: float, duration: float):
         self.ref, self.period, self.duration = reference, period, duration
-        self.k0, self.times, self.Q, self.DQ, self.DDQ = 0, [], None, None, None
+        self.k0 = 0  # the loop index of the block's first period
+        self.times: list[float] = []  # the block's times [s] (none yet: the first at() fills it)
+        self.Q = self.DQ = self.DDQ = np.empty((0, 0))  # q_d, q̇_d, q̈_d at those times (rows)
 
     def at(self, k: int, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         i = k - self.k0

@@ -78,7 +78,6 @@ MAX_FPS = 30.0
 #: The animation never has more frames than this (the frame rate is lowered instead).
 MAX_FRAMES = 6000
 MAX_PATH_POINTS = 4000
-TOOL = "gripper_tip"
 
 
 @dataclass(frozen=True)

@@ -95,7 +95,7 @@ FALLBACK_JOINT_TYPES: dict[str, int] = {
 }  # fmt: skip
 
 try:
-    from control.core.fastpath import _ext as _built
+    import control.core.fastpath._ext as _built  # compiled: no stub, mypy takes it as Any
 except ImportError as exc:  # built without the extension (YOUBOT_BUILD_EXTENSION=0) or no compiler
     _built = None
     REASON = f"the compiled extension control.core.fastpath._ext is not available ({exc})"

@@ -251,9 +251,9 @@ class MuJoCoPlant(Plant):
         """Add a point mass [kg] at ``p`` [m] (body frame) to MuJoCo body ``b``'s inertia."""
         m = self._m
         m0, c0 = float(m.body_mass[b]), m.body_ipos[b].copy()
-        R0 = np.zeros(9)
-        self._mj.mju_quat2Mat(R0, m.body_iquat[b])
-        R0 = R0.reshape(3, 3)
+        R9 = np.zeros(9)
+        self._mj.mju_quat2Mat(R9, m.body_iquat[b])
+        R0 = R9.reshape(3, 3)
         I0 = R0 @ np.diag(m.body_inertia[b]) @ R0.T  # about c0, body axes
         mt = m0 + mass
         c = (m0 * c0 + mass * p) / mt
