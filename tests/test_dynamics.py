@@ -92,6 +92,18 @@ def test_mass_matrix_symmetric_and_equals_rnea_columns(robot):
         assert np.linalg.eigvalsh(M)[0] > 0.0
 
 
+def test_symmetrised_mirrors_the_upper_triangle_whatever_the_lower_holds(robot):
+    """What C++ algorithms leave in data.M (the upper triangle only) becomes the full M: the
+    columns of RNEA with unit accelerations, an independent computation."""
+    model, data = robot
+    q = pin.neutral(model) + np.linspace(0.1, 0.5, model.nv)
+    upper = np.triu(pin.crba(model, data, q)) + np.tril(np.full((model.nv, model.nv), 7.0), -1)
+    M_rnea = _mass_matrix_by_columns(model, data, q)
+    np.testing.assert_allclose(dyn.symmetrised(upper), M_rnea, rtol=0, atol=1e-12)
+    small = np.array([[1.0, 2.0], [-5.0, 3.0]])
+    np.testing.assert_array_equal(dyn.symmetrised(small), [[1.0, 2.0], [2.0, 3.0]])
+
+
 def test_gravity_equals_rnea_at_rest_and_potential_energy_gradient(robot):
     model, data = robot
     assert model.nq == model.nv  # the finite difference below steps q directly

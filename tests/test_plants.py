@@ -200,14 +200,17 @@ def test_mujoco_plant_loads_every_base_from_the_robot_or_the_urdf(base):
 # ------------------------------------------------------------------------------ integration
 
 
-def _rk4_reference(q0, v0, tau, duration: float, h: float = 5e-5) -> tuple[np.ndarray, np.ndarray]:
-    """Fine-step RK4 of q̈ = aba(q, q̇, τ) (friction-free, τ constant) [rad, rad/s]."""
+def _rk4_reference(q0, v0, tau, duration: float, h: float = 5e-5,
+                   wrench: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Fine-step RK4 of q̈ = aba(q, q̇, τ + J(q)ᵀ w) (friction-free, τ constant; w a constant
+    world-aligned wrench [N, N·m] at the tool frame, J its LOCAL_WORLD_ALIGNED Jacobian) [rad, rad/s]."""
     model = _robot().model
     data = model.createData()
     n = model.nv
 
     def f(x):
-        return np.concatenate([x[n:], pin.aba(model, data, x[:n], x[n:], tau)])
+        t = tau if wrench is None else tau + _jacobian(x[:n]).T @ wrench
+        return np.concatenate([x[n:], pin.aba(model, data, x[:n], x[n:], t)])
 
     x = np.concatenate([q0, v0])
     for _ in range(round(duration / h)):
@@ -255,6 +258,25 @@ def test_plants_agree_with_each_other_when_friction_free():
         runs.append(p.q)
     assert np.abs(runs[0] - runs[1]).max() < 2e-3  # MuJoCo's first-order error at 0.1 ms
     assert np.abs(runs[0] - q_ref).max() < 2e-7
+
+
+def test_python_reference_with_a_wrench_converges_to_rk4():
+    """The wrench path (Python only: the kernel takes no wrench) in motion: a constant tool wrench
+    on the falling arm, against a fine RK4 of aba(q, q̇, τ + J(q)ᵀ w); the plant is second order
+    (its error at h = 0.25 ms is a quarter of that at 0.5 ms, within 10 %)."""
+    q0, v0, tau, _ = _short_run()
+    w = np.array([4.0, -3.0, 6.0, 0.2, -0.1, 0.3])
+    q_ref, _ = _rk4_reference(q0, v0, tau, 0.2, wrench=w)
+    errors = []
+    for h in (5e-4, 2.5e-4):
+        p = _plant("pinocchio", friction_scale=0.0, substep=h)
+        p.reset(q0, v0)
+        p.set_external_wrench(ym.TOOL_FRAME, w)
+        _run(p, tau, 0.2)
+        errors.append(np.abs(p.q - q_ref).max())
+    effect = np.abs(q_ref - _rk4_reference(q0, v0, tau, 0.2)[0]).max()  # what the wrench moves
+    assert effect > 1e-2 and errors[1] < 1e-4, (effect, errors)  # a wrong wrench: errors ~ effect
+    np.testing.assert_allclose(errors[0] / errors[1], 4.0, rtol=0.1)
 
 
 @pytest.mark.skipif(not fastpath.available(), reason=fastpath.REASON or "no kernels")

@@ -59,6 +59,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from youbot_model.exceptions import NonFiniteError, ParameterError, ShapeError
@@ -446,7 +447,7 @@ def slotine_li_regressor_parts_unchecked(model: pin.Model, data: pin.Data, q: np
     return SlotineLiParts(Y_M, Y_C, Y_G)
 
 
-def friction_regressor(dq: object, smooth_width: float = 0.0) -> np.ndarray:
+def friction_regressor(dq: npt.ArrayLike, smooth_width: float = 0.0) -> np.ndarray:
     """Friction regressor ``Y_F = [diag(q̇), diag(sgn q̇)]`` (thesis eqs. 41, 64).
 
     ``Y_F @ [d; f]`` = :func:`friction_torque` with the same ``smooth_width``;

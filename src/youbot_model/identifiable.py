@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 import scipy.linalg
 
@@ -90,7 +91,7 @@ def _stacked_regressors(model: pin.Model, n: int, rng: np.random.Generator) -> n
     return np.vstack(rows)
 
 
-def base_regressor(Y: object, bp: BaseParameters) -> np.ndarray:
+def base_regressor(Y: npt.ArrayLike, bp: BaseParameters) -> np.ndarray:
     """The base regressor ``Y_b = Y[:, bp.independent]``, with ``Y_b (K π) = Y π``.
 
     Args:

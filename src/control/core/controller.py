@@ -19,6 +19,7 @@ import operator
 from typing import NamedTuple
 
 import numpy as np
+import pinocchio as pin
 
 from youbot_model.exceptions import NonFiniteError, OptionError
 from youbot_model.models import as_model
@@ -68,16 +69,16 @@ class TorqueController:
     """
 
     def __init__(self, model: object, effort_limit: object = None, saturate: bool = True):
-        model = as_model(model)
-        if model.nq != model.nv:
+        m: pin.Model = as_model(model)
+        if m.nq != m.nv:
             raise OptionError(
-                f"controllers need nq == nv (revolute/prismatic joints), got nq={model.nq}, "
-                f"nv={model.nv}"
+                f"controllers need nq == nv (revolute/prismatic joints), got nq={m.nq}, "
+                f"nv={m.nv}"
             )
-        self.model = model
-        self.data = model.createData()
-        self.nv = model.nv
-        limit = model.effortLimit if effort_limit is None else effort_limit
+        self.model = m
+        self.data = m.createData()
+        self.nv = m.nv
+        limit = m.effortLimit if effort_limit is None else effort_limit
         self.effort_limit = as_vector(limit, self.nv, "effort_limit", "N·m")
         if np.any(self.effort_limit <= 0):
             raise OptionError(f"effort_limit: expected positive limits, got {self.effort_limit}")

@@ -125,14 +125,14 @@ def diagonal_mode_spread(model: object, n_samples: int = 64, seed: int = 0,
     ``D = diag M(q0)`` (gains tuned once, at ``q0`` [rad]).
     """
     rng = np.random.default_rng(seed)
-    model = as_model(model)
-    data = model.createData()
-    lo = np.clip(model.lowerPositionLimit, -np.pi, np.pi)
-    hi = np.clip(model.upperPositionLimit, -np.pi, np.pi)
-    d0 = None if q0 is None else np.sqrt(np.diag(dynamics.mass_matrix(model, data, q0)))
+    m: pin.Model = as_model(model)
+    data = m.createData()
+    lo = np.clip(m.lowerPositionLimit, -np.pi, np.pi)
+    hi = np.clip(m.upperPositionLimit, -np.pi, np.pi)
+    d0 = None if q0 is None else np.sqrt(np.diag(dynamics.mass_matrix(m, data, q0)))
     worst = 1.0
     for _ in range(n_samples):
-        M = pin.crba(model, data, rng.uniform(lo, hi))
+        M = pin.crba(m, data, rng.uniform(lo, hi))
         M = dynamics.symmetrised(M)
         d = np.sqrt(np.diag(M)) if d0 is None else d0
         worst = max(worst, float(np.linalg.eigvalsh((M / d[:, None]) / d[None, :]).min() ** -1))
