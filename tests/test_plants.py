@@ -697,9 +697,12 @@ def test_plants_on_the_mobile_bases_agree(base):
 
 
 def test_a_model_without_the_tool_frame():
+    """A model without ``gripper_tip``: asking for it fails at construction (not later in
+    ``tool_pose``); by default the plant's tool is the model's last frame (``tool0``)."""
+    with pytest.raises(UnknownNameError):
+        PinocchioPlant(ym.load_example_robot("ur5"), tool_frame=ym.TOOL_FRAME)
     p = PinocchioPlant(ym.load_example_robot("ur5"))
     p.step(np.zeros(p.nv), DT)
-    with pytest.raises(UnknownNameError):
-        p.tool_pose()
+    assert p.tool_frame == "tool0" and p.tool_pose().shape == (4, 4)
     p = PinocchioPlant(ym.load_example_robot("ur5"), tool_frame="tool0")
     assert p.tool_pose().shape == (4, 4)

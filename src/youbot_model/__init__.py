@@ -6,7 +6,9 @@ Quick start::
     robot = youbot_model.load()                 # 5-joint arm, KUKA numbers, fingers locked
     q = youbot_model.pose("candle", robot.model)
 
-See :func:`load` for the variants and :mod:`youbot_model.conventions` for the angle conventions.
+See :func:`load` for the variants and :mod:`youbot_model.conventions` for the angle conventions;
+:func:`load_robot` loads any other serial robot (``load_robot("ur5")``, a URDF path) and
+:func:`tool_frame` names the tool frame of any model (:mod:`youbot_model.robots`).
 """
 
 from youbot_model import dynamics, lagrange, poe, screws
@@ -47,6 +49,7 @@ from youbot_model.exceptions import (
 from youbot_model.models import as_model
 from youbot_model.params import PARAM_SETS, load_params
 from youbot_model.perturb import perturbed_model
+from youbot_model.robots import example_robots, load_robot, robot_names, tool_frame, with_planar_base
 
 __all__ = [
     "ARM_JOINTS",
@@ -71,6 +74,7 @@ __all__ = [
     "YoubotError",
     "as_model",
     "dynamics",
+    "example_robots",
     "example_robots_dir",
     "from_thesis",
     "generate_urdf",
@@ -78,13 +82,17 @@ __all__ = [
     "load",
     "load_example_robot",
     "load_params",
+    "load_robot",
     "load_urdf",
     "perturbed_model",
     "poe",
     "pose",
+    "robot_names",
     "screws",
     "to_thesis",
+    "tool_frame",
     "urdf_path",
+    "with_planar_base",
 ]
 
 __version__ = "0.1.0"

@@ -15,12 +15,14 @@ from __future__ import annotations
 import hashlib
 import os
 import xml.parsers.expat
+from collections.abc import Sequence
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
+from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import DescriptionError, ParameterError, UnknownNameError
 from youbot_model.params import (
     FINGER_JOINT_NAMES,
@@ -44,6 +46,7 @@ __all__ = [
     "load",
     "load_example_robot",
     "load_urdf",
+    "lock_joints",
     "shipped_variants",
     "urdf_filename",
     "urdf_path",
@@ -142,6 +145,7 @@ def load_urdf(
     fixed_joints: tuple[str, ...] = (),
     geometry: bool = True,
     check_physical: bool = True,
+    package_dirs: Sequence[str | Path] = (),
 ) -> pin.RobotWrapper:
     """Load any URDF into a ``pinocchio.RobotWrapper`` (model, data, collision and visual models).
 
@@ -152,6 +156,8 @@ def load_urdf(
             they are empty, which is all the dynamics needs.
         check_physical: refuse a body with a non-positive mass or an invalid inertia (a
             validation tool that wants to *report* such a body passes False).
+        package_dirs: with ``geometry``, the folders ``package://NAME/...`` mesh URIs are
+            resolved against (``DIR/NAME/...``); default the URDF's folder.
 
     Raises:
         DescriptionError: the file is missing, not a loadable URDF, or a joint's ``<axis>`` is
@@ -172,7 +178,8 @@ def load_urdf(
         raise DescriptionError(path, f"cannot read the file: {exc}") from exc
     try:
         if geometry:
-            robot = pin.RobotWrapper.BuildFromURDF(str(path), [str(path.parent)])
+            dirs = [str(d) for d in package_dirs] or [str(path.parent)]
+            robot = pin.RobotWrapper.BuildFromURDF(str(path), dirs)
         else:
             model = pin.buildModelFromUrdf(str(path))
             robot = pin.RobotWrapper(model, pin.GeometryModel(), pin.GeometryModel())
@@ -183,7 +190,7 @@ def load_urdf(
         check_model_inertias(robot.model, path)
         check_model_joints(robot.model, path)
     if fixed_joints:
-        robot = _lock_joints(robot, fixed_joints)
+        robot = lock_joints(robot, fixed_joints)
     return robot
 
 
@@ -207,7 +214,8 @@ def load(
 
     Returns:
         ``pinocchio.RobotWrapper`` with ``model``, ``data``, ``collision_model``,
-        ``visual_model``; ``robot.variant`` tells which description it came from.  Joint
+        ``visual_model``; ``robot.variant`` tells which description it came from and
+        ``robot.tool_frame`` is :data:`~youbot_model.conventions.TOOL_FRAME`.  Joint
         angles follow youbot_description (zero at the folded end stops); see
         :mod:`youbot_model.conventions` for the thesis' convention.
     """
@@ -220,6 +228,7 @@ def load(
     robot.model.name = "youbot"
     label = params if isinstance(params, str) and params in PARAM_SETS else str(params)
     robot.variant = Variant(base, label, gripper, bool(fingers and gripper), path)
+    robot.tool_frame = TOOL_FRAME
     return robot
 
 
@@ -261,7 +270,13 @@ def load_example_robot(name: str) -> pin.RobotWrapper:
     return load_urdf(example_robots_dir() / rel, fixed_joints=lock, geometry=False)
 
 
-def _lock_joints(robot: pin.RobotWrapper, names: tuple[str, ...]) -> pin.RobotWrapper:
+def lock_joints(robot: pin.RobotWrapper, names: tuple[str, ...]) -> pin.RobotWrapper:
+    """A new RobotWrapper with the joints ``names`` locked at their neutral value (zero for
+    revolute and prismatic joints) and removed from the model (geometry carried over).
+
+    Raises:
+        UnknownNameError: a joint that is not in the model (lists its joints).
+    """
     model = robot.model
     ids = []
     for name in names:

@@ -6,7 +6,8 @@ of the thesis' formulas, on the 5-joint arm and the 8-joint mobile model, then t
 FILE`` writes every number.  ``--quick`` proves that it runs (a few calls; not a measurement).
 ``--against DIR`` compares with another checkout side by side: both benchmarks, interleaved
 ``--rounds`` times in one run (:mod:`control.experiments.bench.compare`), and the ratio of every
-median.  Exit status 0, 2 for a user error.
+median.  ``--robot NAME|URDF`` (and ``--tool FRAME``) times another arm instead: its control-step
+table and its ``frantic``.  Exit status 0, 2 for a user error.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from pathlib import Path
 
 from control.apps.parser import arg_type, non_negative_int, positive_float, positive_int
 from control.sim.logs import jsonable
+from youbot_model.exceptions import OptionError
 
 __all__ = ["HELP", "NAME", "add_arguments", "run"]
 
@@ -39,6 +41,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="simulated seconds of frantic (default 5; quick 0.1)")  # fmt: skip
     p.add_argument("--base", action="append", choices=("fixed", "yaw", "planar"),
                    help="model variant(s) (default fixed and planar)")  # fmt: skip
+    p.add_argument("--robot", metavar="NAME|URDF",
+                   help="time another arm instead of the youBot: an example-robot-data name (ur5, panda, "
+                        "xarm7, ...) or a URDF path; its control-step table and its frantic")
+    p.add_argument("--tool", metavar="FRAME", help="the tool frame of --robot (default its last frame)")
     p.add_argument("--profile", type=non_negative_int, default=0, metavar="N",
                    help="also print the top N cProfile entries (control step, frantic loop)")  # fmt: skip
     p.add_argument("--against", metavar="DIR",
@@ -79,11 +85,17 @@ def run(args: argparse.Namespace) -> int:
     """Run the benchmark (or the side-by-side comparison), print the report, write ``--json``; 0."""
     from control.experiments import bench
 
+    arm = args.robot if args.robot and args.robot != "youbot" else None
+    if arm is not None and (args.base or args.against):
+        raise OptionError("--base and --against time the youBot; they do not apply with --robot")
+    if arm is None and args.tool is not None:
+        raise OptionError("--tool names the tool frame of --robot")
     if args.against:
         return _side_by_side(args)
+    robot = {} if arm is None else {"robot": arm, "tool": args.tool}
     res = bench.run(quick=args.quick, repeat=args.repeat, sim_duration=args.sim_duration,
                     bases=tuple(args.base or ("fixed", "planar")), profile=args.profile,
-                    log=lambda s: print(s, file=sys.stderr, flush=True))  # fmt: skip
+                    log=lambda s: print(s, file=sys.stderr, flush=True), **robot)  # fmt: skip
     print(bench.report(res))
     if args.json:
         Path(args.json).write_text(json.dumps(jsonable(res), indent=1) + "\n")

@@ -9,10 +9,14 @@ Usage::
     youbot identify --synthesize DIR [--perturb P] [--noise F] [--seed S]
                         [--duration T] [options above]
 
-LOG is a ``log.npz`` (``youbot simulate ... --out DIR``; arrays t, q, dq, tau) or a CSV with a
+LOG is a ``log.npz`` (``youbot simulate ... --out DIR``; arrays t, q, dq, tau), a CSV with a
 header row and the columns ``t``, ``q1..q5``, optional ``dq1..dq5`` and ``tau1..tau5`` (or
-``arm_joint_<i>_position`` / ``_velocity`` / ``_effort``); see
-:func:`youbot_model.identify.load_recording`.  The command prints the base parameters with their
+``arm_joint_<i>_position`` / ``_velocity`` / ``_effort``), or a real arm's recording of
+``sensor_msgs/JointState``: a ``rostopic echo -p`` CSV, a ROS 1 ``.bag`` or a ROS 2 bag directory
+(``--topic`` picks the topic; joints by name); see :func:`youbot_model.identify.load_recording`.
+The recording's sample times and joint limits are checked (:mod:`youbot_model.identify.checks`;
+``--force`` turns a failed check into a warning line), ``--convention thesis`` reads angles with
+the thesis' zero.  The command prints the base parameters with their
 standard errors, the friction, the per-joint RMS (on LOG, and on LOG2 against the noise floor
 when it is known), the physical-consistency test, writes the identified robot as a parameter file
 (default ``identified.yaml`` beside LOG) and runs the model checks of ``youbot validate``
@@ -41,6 +45,7 @@ import numpy as np
 
 import youbot_model as ym
 from control.apps.parser import non_negative_float, non_negative_int, positive_float, positive_int
+from control.apps.play import add_recording_arguments, warn
 from control.apps.validate import check_table
 from control.experiments.identification import synthesize
 from control.sim.logs import jsonable
@@ -55,7 +60,8 @@ HELP = "base parameters, friction and a physical model identified from a log"
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of ``youbot identify``."""
-    p.add_argument("log", nargs="?", metavar="LOG", help="identification log (.npz or .csv)")
+    p.add_argument("log", nargs="?", metavar="LOG",
+                   help="identification log (.npz, .csv, rostopic CSV, .bag or a ROS 2 bag directory)")
     p.add_argument("--holdout", metavar="LOG2", help="a different run to measure the prediction RMS on")
     p.add_argument("--out", metavar="PARAMS.yaml", help="parameter file to write (default identified.yaml "
                    "beside LOG)")  # fmt: skip
@@ -81,6 +87,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "noise floor when LOG2 does not record it")  # fmt: skip
     p.add_argument("--states", type=positive_int, default=50,
                    help="random states of the model checks (default 50)")
+    add_recording_arguments(p)
     g = p.add_argument_group("synthetic data (the acceptance experiment)")
     g.add_argument("--synthesize", metavar="DIR", help="write DIR/train.npz and DIR/holdout.npz, then "
                    "identify them")  # fmt: skip
@@ -194,7 +201,10 @@ def run(args: argparse.Namespace) -> int:
     elif log is None:
         raise ym.OptionError("missing LOG (or --synthesize DIR)")
     model = ym.load("fixed", params=args.base_params).model
-    res = idf.identify(log, model, cutoff=args.cutoff or None, order=args.order, trim=args.trim,
+    read = {"topic": args.topic, "convention": args.convention, "model": model, "force": args.force}
+    rec = idf.load_recording(log, **read)
+    warn(f"youbot {NAME}", rec.notes)
+    res = idf.identify(rec, model, cutoff=args.cutoff or None, order=args.order, trim=args.trim,
                        decimate=args.decimate, coulomb_width=args.coulomb_width, prior=args.prior,
                        gripper=None if args.whole_bodies else args.base_params,
                        physical=args.physical)  # fmt: skip
@@ -202,7 +212,9 @@ def run(args: argparse.Namespace) -> int:
     evals = None
     floor = None
     if holdout is not None:
-        evals = {k: res.predict(holdout, k) for k in ("base", "physical")}
+        held = idf.load_recording(holdout, **read)
+        warn(f"youbot {NAME}", held.notes)
+        evals = {k: res.predict(held, k) for k in ("base", "physical")}
         floor = _noise_floor(evals["physical"], args.noise_std, res.n)
         print(f"\nheld-out log {holdout}: {evals['physical'].t.size} samples")
     print(rms_table(res, evals, floor))

@@ -1,25 +1,58 @@
-"""``youbot play``: replay a simulation log in meshcat, live (a local server) or as one HTML file.
+"""``youbot play``: replay a simulation log or a robot's recording in meshcat, live (a local
+server) or as one HTML file.
 
 With ``--html FILE`` the animation is written into one self-contained page that any browser opens
 from disk; otherwise a meshcat server is started on 127.0.0.1 (or ``--zmq-url`` draws into a
 running one), the URL is printed, and the tool keeps serving until it is interrupted.
+
+LOG is a ``log.npz`` (or its folder) or a recording: a CSV, a ``rostopic echo -p`` CSV, a ROS 1
+``.bag`` or a ROS 2 bag directory of ``sensor_msgs/JointState`` (``--topic``), or a ``.npz``
+with just ``t`` and ``q``; a recording's tool path comes from forward kinematics, and its sample
+times and joint limits are checked (exit 2 and one line; ``--force``: a warning, and go on).
+:func:`add_recording_arguments` and :func:`warn` are the recording options and warnings that
+``youbot identify`` and ``youbot plot`` share.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
+from collections.abc import Iterable
 
 from control.apps.parser import port, positive_float, positive_int
+from youbot_model.identify.checks import CONVENTIONS, LIMIT_TOLERANCE
 
-__all__ = ["HELP", "NAME", "add_arguments", "run"]
+__all__ = ["HELP", "LOG_FORMATS", "NAME", "add_arguments", "add_recording_arguments", "run", "warn"]
 
 NAME = "play"
-HELP = "replay a simulation log in meshcat (live server or --html file)"
+HELP = "replay a simulation log or a recording in meshcat (live server or --html file)"
+
+#: What LOG may be, for the help texts.
+LOG_FORMATS = "log.npz or its folder, a CSV, a rostopic CSV, a .bag or a ROS 2 bag directory"
+
+
+def add_recording_arguments(p: argparse.ArgumentParser) -> None:
+    """``--topic``, ``--convention`` and ``--force``: how a robot's recording is read and checked."""
+    g = p.add_argument_group("recordings (CSV, rostopic CSV, ROS bags)")
+    g.add_argument("--topic", help="the sensor_msgs/JointState topic of a bag (default: its only one)")
+    g.add_argument("--convention", choices=CONVENTIONS, default=CONVENTIONS[0],
+                   help="angle convention of the recording: youbot_description (the driver's, default) or "
+                        "thesis (zero at the candle pose; converted on reading)")  # fmt: skip
+    g.add_argument("--force", action="store_true",
+                   help=f"go on after a failed check (positions more than {LIMIT_TOLERANCE:g} rad outside "
+                        "the limits, stamps that go backwards or repeat, gaps, implausible sample periods) "
+                        "with a warning")  # fmt: skip
+
+
+def warn(prog: str, notes: Iterable[str]) -> None:
+    """Print each warning as one line ``PROG: warning: TEXT`` on stderr."""
+    for note in notes:
+        print(f"{prog}: warning: {' '.join(note.split())}", file=sys.stderr)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of ``youbot play``."""
-    p.add_argument("log", metavar="LOG", help="log.npz, or the folder holding it")
+    p.add_argument("log", metavar="LOG", help=LOG_FORMATS)
     p.add_argument("--html", metavar="FILE", help="write one self-contained HTML file instead of serving")
     p.add_argument("--speed", type=positive_float, default=1.0, help="playback speed (1 = real time)")
     p.add_argument("--start", type=float, help="start of the time window [s] (default: the log's start)")
@@ -28,6 +61,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--repeat", type=positive_int, default=1, help="play the animation N times (default 1)")
     p.add_argument("--port", type=port, help="web port of the new server (default: first free from 7000)")
     p.add_argument("--zmq-url", help="draw into a running meshcat server instead, e.g. tcp://127.0.0.1:6000")
+    add_recording_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -35,7 +69,8 @@ def run(args: argparse.Namespace) -> int:
     from control.sim.logs import load_log
     from control.viz import playback
 
-    log = load_log(args.log)
+    log = load_log(args.log, topic=args.topic, convention=args.convention, check=True, force=args.force)
+    warn(f"youbot {NAME}", log.notes)
     opts = {"speed": args.speed, "start": args.start, "stop": args.stop, "fps": args.fps,
             "repetitions": args.repeat}  # fmt: skip
     if args.html:

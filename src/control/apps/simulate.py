@@ -5,7 +5,10 @@ ones run a controller on a plant, the kinematic ones the Jacobian guidance on id
 integrators (thesis eq. 23; of the options only ``--period``, ``--revolutions``, ``--out``,
 ``--html`` and ``--plots`` apply to them); both print their metrics.  ``--out DIR`` writes
 ``log.npz`` and ``result.json``, ``--html`` the meshcat playback and ``--plots`` the figures.
-Exit status 0 when the run was stable, 1 when not, 2 for a user error.
+``--robot NAME|URDF`` runs a joint-space scenario (``frantic``, ``hold``) on another arm
+(:func:`youbot_model.load_robot`), ``--tool FRAME`` sets the run's tool frame; the Cartesian and
+kinematic scenarios are the youBot's.  Exit status 0 when the run was stable, 1 when not, 2 for
+a user error.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from typing import Any
 from control.apps.parser import non_negative_float, non_negative_int, positive_float, positive_int
 from control.experiments.scenarios import CONTROLLERS, REGISTRY
 from control.sim.plants import KINDS
+from youbot_model.exceptions import OptionError
 
 __all__ = ["HELP", "NAME", "add_arguments", "print_metrics", "run"]
 
@@ -35,7 +39,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=positive_float, help="simulated time [s]")
     p.add_argument("--perturb", type=non_negative_float, help="controller parameter error fraction")
     p.add_argument("--seed", type=non_negative_int, default=0)
-    p.add_argument("--params", default="kuka", help="the plant's parameter set (the truth)")
+    p.add_argument("--params", default="kuka", help="the plant's parameter set (the truth; youBot only)")
+    p.add_argument("--robot", metavar="NAME|URDF",
+                   help="another arm (an example-robot-data name such as ur5, panda, xarm7, or a URDF "
+                        "path): the joint-space scenarios (frantic, hold) only; default the youBot")
+    p.add_argument("--tool", metavar="FRAME",
+                   help="the tool frame of the run (default gripper_tip on the youBot, else the model's "
+                        "last frame)")
     p.add_argument("--revolutions", type=positive_int, default=25, help="kinematic-circle only")
     p.add_argument("--out", help="directory for log.npz and result.json")
     p.add_argument("--html", help="also write the meshcat playback as this self-contained HTML file")
@@ -52,12 +62,19 @@ def run(args: argparse.Namespace) -> int:
     """Run the scenario, print its metrics, write the requested outputs."""
     from control.experiments import scenarios
 
+    robot = {"robot": args.robot} if args.robot and args.robot != "youbot" else {}
+    if robot and args.params != "kuka":
+        raise OptionError("--params is the youBot's parameter set; it does not apply with --robot")
+    if robot and args.html:
+        raise OptionError("--html plays the youBot back; it does not apply with --robot")
+    if args.tool is not None:
+        robot["tool"] = args.tool
     res = scenarios.run_scenario(
         args.scenario, plant=args.plant, controller=args.controller, period=args.period,
         jitter=args.jitter, duration=args.duration, perturb=args.perturb, seed=args.seed,
         out=Path(args.out) if args.out else None, params=args.params,
         observer=True if args.observer else None, rich_friction=args.rich_friction,
-        revolutions=args.revolutions,
+        revolutions=args.revolutions, **robot,
     )  # fmt: skip
     metrics = res.metrics
     print_metrics(metrics)

@@ -1,6 +1,7 @@
 """``youbot validate``: the thesis' formulas (PoE, Lagrange) against Pinocchio, quantity by quantity.
 
-For every model variant (or one URDF given with ``--urdf``), :func:`youbot_model.validate.validate_model`
+For every model variant (or one robot given with ``--robot NAME|URDF`` or ``--urdf``),
+:func:`youbot_model.validate.validate_model`
 compares the numpy implementation of the thesis (forward kinematics, Jacobians, M, C, g) with
 Pinocchio on random states and prints one row per quantity with its maximum error and tolerance;
 for the youBot it also fits gravity on the basis of thesis eq. (65) and prints the coefficients
@@ -20,6 +21,7 @@ import youbot_model as ym
 from control.apps.parser import non_negative_int, positive_int
 from control.sim.logs import jsonable
 from youbot_model import validate as val
+from youbot_model.exceptions import OptionError
 
 __all__ = ["HELP", "NAME", "add_arguments", "run"]
 
@@ -31,9 +33,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of ``youbot validate``."""
     p.add_argument("--base", action="append", choices=ym.BASES, help="variant(s); default all")
     p.add_argument("--params", action="append", help="kuka, thesis or a parameter file; default both")
+    p.add_argument("--robot", metavar="NAME|URDF",
+                   help="validate another serial arm instead: an example-robot-data name (ur5, panda, "
+                        "xarm7, ...) or a URDF path (youbot_model.load_robot)")
     p.add_argument("--urdf", help="validate any serial arm given as a URDF instead")
-    p.add_argument("--tool", help=f"tool frame (default {ym.TOOL_FRAME}; the last frame for --urdf)")
-    p.add_argument("--lock", action="append", default=[], help="joint of --urdf to lock at zero")
+    p.add_argument("--tool", help=f"tool frame (default {ym.TOOL_FRAME}; the model's last frame for "
+                                  "--robot and --urdf)")
+    p.add_argument("--lock", action="append", default=[], help="joint of --robot/--urdf to lock at zero")
     p.add_argument("--states", type=positive_int, default=50, help="random states (default 50)")
     p.add_argument("--seed", type=non_negative_int, default=0)
     p.add_argument("--json", help="also write the results to this JSON file")
@@ -41,6 +47,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def _targets(args: argparse.Namespace) -> list[tuple[str, pin.RobotWrapper, str, bool]]:
     """(label, robot, tool frame, is_youbot) for each model to validate."""
+    if args.robot and args.urdf:
+        raise OptionError("--robot and --urdf name the robot twice; give one")
+    if args.robot and args.robot != "youbot":
+        robot = ym.load_robot(args.robot, tool=args.tool, lock=tuple(args.lock), check_physical=False)
+        return [(str(args.robot), robot, robot.tool_frame, False)]
     if args.urdf:
         robot = ym.load_urdf(args.urdf, fixed_joints=tuple(args.lock), geometry=False,
                              check_physical=False)  # fmt: skip

@@ -104,9 +104,9 @@ from control.core.task_space import (
     vector3,
 )
 from control.core.trajectories import CartesianSample
-from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import NonFiniteError, OptionError, UnknownNameError
 from youbot_model.models import as_model
+from youbot_model.robots import tool_frame as resolve_tool_frame
 from youbot_model.validation import as_positive, as_vector
 
 __all__ = [
@@ -162,8 +162,9 @@ class JacobianGuidance:
     Args:
         model: ``pinocchio.RobotWrapper`` or ``pinocchio.Model`` (``nq == nv``), e.g.
             ``youbot_model.load(...)``.
-        tool_frame: the guided frame (default the youBot's tool frame,
-            :data:`youbot_model.conventions.TOOL_FRAME`).
+        tool_frame: the guided frame (default :func:`youbot_model.tool_frame`'s: the
+            RobotWrapper's ``tool_frame``, ``gripper_tip`` for the youBot, else the model's
+            last frame).
         orientation: ``"log"``, ``"exp9"`` or ``"zyz"`` (module docstring).
         task_weights: None (the full 6-D task), a :class:`TaskWeights`, a (6,) diagonal or a
             (k, 6) selection matrix (weighted least squares, see :class:`TaskWeights`).
@@ -190,7 +191,7 @@ class JacobianGuidance:
     def __init__(
         self,
         model: object,
-        tool_frame: str = TOOL_FRAME,
+        tool_frame: str | None = None,
         orientation: str = "log",
         task_weights: object = None,
         damping: Damping | tuple[float, float] | None = None,
@@ -211,8 +212,7 @@ class JacobianGuidance:
         if m.nq != m.nv:
             raise OptionError(f"model: expected nq == nv (no free-flyer), got nq={m.nq}, nv={m.nv}")
         self.data = m.createData()
-        if not isinstance(tool_frame, str) or not m.existFrame(tool_frame):
-            raise UnknownNameError("frame", tool_frame, [f.name for f in m.frames])
+        tool_frame = resolve_tool_frame(model, tool_frame)
         self.tool_frame = tool_frame
         self._fid = m.getFrameId(tool_frame)
         #: Pinocchio frame id of the tool frame

@@ -58,9 +58,9 @@ import pinocchio as pin
 
 from control.core.adaptive import AdaptiveController
 from youbot_model import dynamics
-from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import OptionError
 from youbot_model.models import as_model
+from youbot_model.robots import tool_frame as resolve_tool_frame
 from youbot_model.validation import as_positive, as_vector
 
 __all__ = ["ContactDetector", "ContactEvent", "MomentumObserver", "ObserverRun", "tool_force"]
@@ -305,14 +305,20 @@ class ContactDetector:
         return self.in_contact
 
 
-def tool_force(model: object, q: object, tau_ext: object, frame: str = TOOL_FRAME) -> np.ndarray:
+def tool_force(model: object, q: object, tau_ext: object, frame: str | None = None) -> np.ndarray:
     """The force [N] at the tool point, world axes, that explains ``tau_ext`` [N·m] best:
-    ``argmin |J_vᵀ F − τ_ext|`` (a pure force at the tool; module docstring)."""
+    ``argmin |J_vᵀ F − τ_ext|`` (a pure force at the tool; module docstring).
+
+    ``frame`` is the tool frame (default :func:`youbot_model.tool_frame`'s: ``gripper_tip`` for
+    the youBot, else the model's last frame).
+
+    Raises:
+        UnknownNameError: ``frame`` is not a frame of the model (lists the frames).
+    """
     m = as_model(model)
     q = as_vector(q, m.nq, "q", "rad")
     tau_ext = as_vector(tau_ext, m.nv, "tau_ext", "N·m")
-    if not m.existFrame(frame):
-        raise OptionError(f"frame: {frame!r} is not a frame of the model")
+    frame = resolve_tool_frame(model, frame)
     J = pin.computeFrameJacobian(m, m.createData(), q, m.getFrameId(frame), _LWA)[:3]
     F, *_ = np.linalg.lstsq(J.T, tau_ext, rcond=None)
     return F
@@ -329,7 +335,7 @@ class ObserverRun:
         disturbances: the run's :class:`~control.sim.simulation.Disturbance` list (the truth the
             metrics compare with; wrenches only).
         period: the control period [s] (the first sample's dt).
-        frame: the tool frame of the force estimate.
+        frame: the tool frame of the force estimate (default :func:`youbot_model.tool_frame`'s).
         direction_window: the estimate of the push direction is the mean tool force over this
             long [s] from the detection (or until the push ends).
         grace: a contact that starts up to this long [s] after a push ended still counts as
@@ -339,9 +345,10 @@ class ObserverRun:
     """
 
     def __init__(self, controller: object, model: pin.Model, disturbances: object, period: float,
-                 frame: str = TOOL_FRAME, direction_window: float = 0.05, grace: float = 0.1,
+                 frame: str | None = None, direction_window: float = 0.05, grace: float = 0.1,
                  recover: float = 3.0, observer_options: dict | None = None,
                  **detector_options: object):  # fmt: skip
+        frame = resolve_tool_frame(model, frame)
         model = as_model(model)
         src = controller if isinstance(controller, AdaptiveController) else model
         self.observer = MomentumObserver(src, **(observer_options or {}))

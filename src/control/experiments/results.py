@@ -36,10 +36,15 @@ def write_run(out: str | Path, log: dict[str, Any], metrics: dict[str, Any]) -> 
 
 def save(result: SimResult, out: str | Path, robot: pin.RobotWrapper) -> None:
     """Write ``out/log.npz`` (arrays + variant metadata of ``robot``) and ``out/result.json``
-    (metrics) of a closed-loop run.
+    (metrics) of a closed-loop run.  A robot without a youBot ``variant`` (another arm,
+    ``youbot_model.load_robot``) writes its joint names and ``robot`` (its name).
 
     Raises:
         OSError: ``out`` cannot be created or written."""
-    meta = {"joint_names": np.array(list(robot.model.names)[1:]), "base": robot.variant.base,
-            "params": robot.variant.params, "gripper": robot.variant.gripper}  # fmt: skip
+    meta: dict[str, Any] = {"joint_names": np.array(list(robot.model.names)[1:])}
+    variant = getattr(robot, "variant", None)
+    if variant is not None:
+        meta.update(base=variant.base, params=variant.params, gripper=variant.gripper)
+    else:
+        meta["robot"] = str(getattr(robot, "robot_name", None) or robot.model.name)
     write_run(out, {**result.log, **meta}, result.metrics)

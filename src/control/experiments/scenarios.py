@@ -38,6 +38,11 @@ the plant, the controller and the reference, runs the simulation and returns the
 writes ``DIR/log.npz`` and ``DIR/result.json``.  A kinematic name runs :func:`run_kinematic`
 (a :class:`~control.experiments.kinematic.KinematicResult`).
 
+The joint-space scenarios (:data:`ANY_ARM`: ``frantic``, ``hold``) also run on another arm:
+``run_scenario("frantic", robot="ur5")`` (a name or URDF of :func:`youbot_model.load_robot`, or a
+RobotWrapper), around the middle of its joint ranges, with its tool frame (``tool=``, default
+:func:`youbot_model.tool_frame`'s).  The Cartesian and kinematic ones are the youBot's.
+
 The pieces of the scenarios live beside this module and are re-exported here: the references and
 start poses in :mod:`control.experiments.setups`, the controllers by name in
 :mod:`control.experiments.controllers`, the result files in :mod:`control.experiments.results`.
@@ -46,7 +51,7 @@ start poses in :mod:`control.experiments.setups`, the controllers by name in
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -71,6 +76,7 @@ from control.experiments.setups import (
     arm_pose,
     circle_setup,
     frantic_reference,
+    joint_space_start,
     moderate_reference,
     start_on,
     tool_pose,
@@ -78,10 +84,12 @@ from control.experiments.setups import (
 from control.sim.plants import KINDS
 from control.sim.simulation import Disturbance, SimConfig, SimResult, simulate
 from youbot_model.conventions import TOOL_FRAME
-from youbot_model.exceptions import UnknownNameError
+from youbot_model.exceptions import OptionError, UnknownNameError
 from youbot_model.perturb import perturbed_model
+from youbot_model.robots import YOUBOT
 
 __all__ = [
+    "ANY_ARM",
     "CIRCLE_PUSH",
     "CIRCLE_START_DEG",
     "CLOSED_LOOP",
@@ -136,6 +144,8 @@ class Scenario:
         runner: a compound scenario (several runs, one result) runs itself: ``runner(plant=,
             controller=, period=, jitter=, duration=, perturb=, seed=, params=, **sim_options)
             -> SimResult``.
+        any_arm: a joint-space case that runs on any arm (``run_scenario(robot=...)``); its
+            ``build`` then takes ``tool=`` (the run's tool frame) too.
     """
 
     name: str
@@ -144,9 +154,10 @@ class Scenario:
     duration: float
     perturb: float
     controller: str
-    build: Callable[[pin.RobotWrapper], Setup] = field(repr=False)
+    build: Callable[..., Setup] = field(repr=False)
     bandwidth: float = 150.0
     runner: Callable[..., SimResult] | None = field(default=None, repr=False)
+    any_arm: bool = False
 
     @property
     def kind(self) -> str:
@@ -200,7 +211,7 @@ def _flatcircle(robot: pin.RobotWrapper) -> Setup:
     return Setup(ref, start_on(model, ref, q_seed), np.zeros(model.nv), True)
 
 
-def _frantic(robot: pin.RobotWrapper) -> Setup:
+def _frantic(robot: pin.RobotWrapper, tool: str | None = None) -> Setup:
     ref = frantic_reference(robot.model)
     return Setup(ref, ref.q0.copy(), np.zeros(robot.model.nv), False)
 
@@ -215,14 +226,15 @@ def _push(robot: pin.RobotWrapper) -> Setup:
     return circle_setup(robot, 0.090, 2.5)._replace(disturbances=(CIRCLE_PUSH,))
 
 
-def _hold(robot: pin.RobotWrapper) -> Setup:
+def _hold(robot: pin.RobotWrapper, tool: str | None = None) -> Setup:
     model = robot.model
-    q0 = arm_pose(model, FRANTIC_CENTER_DEG)
+    q0 = joint_space_start(model)
+    push = HOLD_PUSH if tool is None or tool == HOLD_PUSH.frame else replace(HOLD_PUSH, frame=tool)
 
     def drift(result: SimResult) -> dict[str, Any]:
         log = result.log
         t, p = log["t"], log["tool_pos"]
-        after = t >= HOLD_PUSH.t_end + 1.0
+        after = t >= push.t_end + 1.0
         if after.sum() < 2:
             return {}
         speed = np.linalg.norm(np.diff(p[after], axis=0), axis=1) / np.diff(t[after])
@@ -232,7 +244,7 @@ def _hold(robot: pin.RobotWrapper) -> Setup:
             "max_speed_after_release_m_per_s": float(np.max(speed)),
         }
 
-    return Setup(Hold(q0), q0, np.zeros(model.nv), False, (HOLD_PUSH,), drift)
+    return Setup(Hold(q0), q0, np.zeros(model.nv), False, (push,), drift)
 
 
 def _teach_build(robot: pin.RobotWrapper) -> Setup:
@@ -287,9 +299,9 @@ _CLOSED_LOOP = (
     Scenario("flatcircle", "5-joint arm, flat circle beside the base, tool down",
              "fixed", 13.0, 0.5, "adaptive", _flatcircle),
     Scenario("frantic", "5-joint arm, joint-space excitation (the hardware demo)",
-             "fixed", 60.0, 0.5, "adaptive", _frantic),
+             "fixed", 60.0, 0.5, "adaptive", _frantic, any_arm=True),
     Scenario("hold", "gravity compensation only; a 5 N push at the tool for 0.5 s",
-             "fixed", 5.0, 0.0, "gravity", _hold),
+             "fixed", 5.0, 0.0, "gravity", _hold, any_arm=True),
     Scenario("push", "circle90 with a 5 N push at the tool for 0.3 s at t = 5 s (observer)",
              "yaw", 8.0, 0.5, "adaptive", _push),
     Scenario("teach", "5-joint arm guided by hand under gravity compensation, recorded, smoothed "
@@ -314,6 +326,8 @@ REGISTRY: dict[str, Scenario | KinematicScenario] = {s.name: s for s in (*_CLOSE
 SCENARIOS: dict[str, Scenario] = {s.name: s for s in _CLOSED_LOOP}
 #: The kinematic scenarios of :data:`REGISTRY` (kind :data:`KINEMATIC`).
 KINEMATIC_SCENARIOS: dict[str, KinematicScenario] = {s.name: s for s in _KINEMATIC}
+#: The scenarios that run on any arm (``run_scenario(name, robot=...)``): the joint-space ones.
+ANY_ARM: tuple[str, ...] = tuple(s.name for s in _CLOSED_LOOP if s.any_arm)
 
 
 def get(name: str) -> Any:  # a Scenario or a KinematicScenario (callers know which they asked for)
@@ -371,6 +385,8 @@ def run_scenario(
     observer: bool | None = None,
     rich_friction: bool = False,
     revolutions: int = 25,
+    robot: Any = None,  # a robot name, a URDF path, a pinocchio.RobotWrapper or None
+    tool: str | None = None,
     **sim_options: Any,
 ) -> Any:
     """Build and run a scenario of any kind; see the module docstring.
@@ -399,15 +415,40 @@ def run_scenario(
             Stribeck law on the Pinocchio plant (``PinocchioPlant(friction="stribeck")``, F_s =
             1.5 F_c, v_s = 0.05 rad/s); MuJoCo's friction loss is a true stiction in any case.
         revolutions: ``kinematic-circle``'s number of revolutions (kinematic runs only).
+        robot: another arm than the youBot (None or ``"youbot"``: the scenario's youBot
+            variant): a name or URDF of :func:`youbot_model.load_robot`, or a RobotWrapper.
+            Only the joint-space scenarios (:data:`ANY_ARM`) run on it; ``params`` does not
+            apply; the metrics add ``robot`` and ``tool_frame`` (instead of ``base`` and
+            ``params``).
+        tool: the run's tool frame (the plant's, the logged tool poses, ``hold``'s push);
+            default :func:`youbot_model.tool_frame`'s (``gripper_tip`` on the youBot).
         **sim_options: extra :class:`~control.sim.simulation.SimConfig` fields (noise_q, ...).
 
     Returns:
         a :class:`~control.sim.simulation.SimResult` (closed loop) or a
         :class:`~control.experiments.kinematic.KinematicResult` (kinematic).
+
+    Raises:
+        OptionError: ``robot`` with a scenario that is not in :data:`ANY_ARM`, or a ``tool``
+            other than ``gripper_tip`` with a youBot scenario that is not.
+        UnknownNameError: an unknown scenario, plant, controller, robot or tool frame.
     """
     from control.sim.plants import make_plant
 
     entry = get(name)
+    if robot is not None and not (isinstance(robot, str) and robot == YOUBOT):
+        return _run_any_arm(entry, robot, tool, plant=plant, controller=controller, period=period,
+                            jitter=jitter, duration=duration, perturb=perturb, seed=seed, out=out,
+                            controller_options=controller_options, observer=observer,
+                            rich_friction=rich_friction, **sim_options)  # fmt: skip
+    if tool is not None and tool != TOOL:
+        if not getattr(entry, "any_arm", False):
+            raise OptionError(f"scenario {name!r} guides the youBot's tool frame {TOOL!r}; --tool applies to "
+                              f"the joint-space scenarios ({', '.join(ANY_ARM)})")  # fmt: skip
+        return _run_any_arm(entry, ym.load(entry.base, params), tool, plant=plant, controller=controller,
+                            period=period, jitter=jitter, duration=duration, perturb=perturb, seed=seed,
+                            out=out, controller_options=controller_options, observer=observer,
+                            rich_friction=rich_friction, **sim_options)  # fmt: skip
     if entry.kind == KINEMATIC:
         return run_kinematic(name, period=period, revolutions=revolutions, out=out)
     sc: Scenario = entry
@@ -458,4 +499,56 @@ def run_scenario(
     result = SimResult(result.log, metrics)
     if out is not None:
         save(result, out, robot)
+    return result
+
+
+def _run_any_arm(entry: Any, robot: str | Path | pin.RobotWrapper, tool: str | None, *, plant: str,
+                 controller: str | None, period: float, jitter: float, duration: float | None,
+                 perturb: float | None, seed: int, out: str | Path | None,
+                 controller_options: dict[str, Any] | None, observer: bool | None, rich_friction: bool,
+                 **sim_options: Any) -> SimResult:  # fmt: skip
+    """:func:`run_scenario` of a joint-space scenario on another arm (or with another tool)."""
+    from control.sim.plants import make_plant
+
+    if not getattr(entry, "any_arm", False):
+        raise OptionError(f"scenario {entry.name!r} runs on the youBot only; on another robot run a "
+                          f"joint-space scenario: {', '.join(ANY_ARM)}")  # fmt: skip
+    sc: Scenario = entry
+    kind = controller or sc.controller
+    if plant not in KINDS:
+        raise UnknownNameError("plant", plant, KINDS)
+    if kind not in CONTROLLERS:
+        raise UnknownNameError("controller", kind, CONTROLLERS)
+    rob: Any = robot if not isinstance(robot, (str, Path)) else ym.load_robot(robot, tool=tool)
+    tool = ym.tool_frame(rob, tool)
+    label = str(getattr(rob, "robot_name", None) or rob.model.name)
+    p = sc.perturb if perturb is None else float(perturb)
+    setup = sc.build(rob, tool=tool)
+    believed = perturbed_model(rob.model, p, seed) if p > 0 else rob.model
+    ctrl = make_controller(kind, rob.model, believed, period, p == 0.0, sc.bandwidth, plant,
+                           **(controller_options or {}))  # fmt: skip
+    config = SimConfig(duration=duration or sc.duration, period=period, jitter=jitter, seed=seed,
+                       disturbances=setup.disturbances, **sim_options)  # fmt: skip
+    watch = None
+    if observer:
+        from control.core.observer import ObserverRun
+
+        watch = ObserverRun(ctrl, rob.model, setup.disturbances, period, frame=tool)
+    plant_options: dict[str, Any] = {"tool_frame": tool}
+    if rich_friction and plant == "pinocchio":
+        plant_options["friction"] = "stribeck"
+    result = simulate(make_plant(plant, rob, **plant_options), ctrl, setup.reference, config,
+                      q0=setup.q0, dq0=setup.dq0, on_step=watch)  # fmt: skip
+    metrics = {"scenario": sc.name, "plant": plant, "controller": kind, "perturb": p, "seed": seed,
+               "robot": label, "tool_frame": tool, **result.metrics}  # fmt: skip
+    if rich_friction:
+        metrics["rich_friction"] = True
+    if watch is not None:
+        metrics.update(watch.metrics())
+        result.log.update(watch.log())
+    if setup.extra_metrics is not None:
+        metrics.update(setup.extra_metrics(result))
+    result = SimResult(result.log, metrics)
+    if out is not None:
+        save(result, out, rob)
     return result

@@ -8,7 +8,9 @@ scenarios and by the compound runs (:mod:`control.experiments.teach`,
 * :func:`arm_pose`: a full configuration with the arm at thesis-convention angles [deg];
 * :func:`circle_setup`: the six-joint circles (``circle20``, ``circle90``, ``push``, ``yield``)
   from :data:`CIRCLE_START_DEG`;
-* :func:`frantic_reference` and :func:`moderate_reference`: the joint-space excitations;
+* :func:`frantic_reference` and :func:`moderate_reference`: the joint-space excitations
+  (``frantic`` on any arm: around :func:`joint_space_start`, the centre of the joint ranges of an
+  arm that is not the youBot);
 * :class:`Hold` (a constant joint reference) and :class:`HeldJoints` (some joints of a reference
   held still).
 
@@ -43,7 +45,9 @@ __all__ = [
     "arm_pose",
     "circle_setup",
     "frantic_reference",
+    "joint_space_start",
     "moderate_reference",
+    "range_center",
     "start_on",
     "tool_pose",
 ]
@@ -129,10 +133,49 @@ FRANTIC_CENTER_DEG = [0.0, 30.0, 50.0, -60.0, 0.0]
 FRANTIC_VMAX = (1.0, 0.8, 0.8, 0.45, 0.4)
 
 
+def _is_youbot(model: pin.Model) -> bool:
+    return all(model.existJointName(n) for n in ym.ARM_JOINTS)
+
+
+def _joint_space(model: pin.Model) -> None:
+    if model.nq != model.nv:
+        raise OptionError(f"a joint-space scenario needs one coordinate per joint (revolute or prismatic); "
+                          f"the model {model.name!r} has nq = {model.nq}, nv = {model.nv} (continuous or "
+                          "free joints)")  # fmt: skip
+
+
+def range_center(model: pin.Model) -> np.ndarray:
+    """The middle of every joint's position range [rad or m] (the neutral value of a joint with
+    an infinite limit): the start of the joint-space scenarios on an arm that is not the youBot.
+
+    Raises:
+        OptionError: the model has continuous or free joints (``nq != nv``).
+    """
+    _joint_space(model)
+    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+    finite = np.isfinite(lo) & np.isfinite(hi)
+    return np.where(finite, 0.5 * (np.where(finite, lo, 0.0) + np.where(finite, hi, 0.0)), pin.neutral(model))
+
+
+def joint_space_start(model: pin.Model) -> np.ndarray:
+    """Where ``frantic`` swings around and ``hold`` holds [rad or m]: the youBot's arm at
+    :data:`FRANTIC_CENTER_DEG` (:func:`arm_pose`), any other arm at :func:`range_center`."""
+    return arm_pose(model, FRANTIC_CENTER_DEG) if _is_youbot(model) else range_center(model)
+
+
 def frantic_reference(model: pin.Model, seed: int = 0) -> Excitation:
     """The excitation of ``frantic``: 5 harmonics of a 10 s period, |q̇| ≤ FRANTIC_VMAX,
     |q̈| ≤ 3 rad/s², 10 % of each range kept free at both ends (bounds analytic), faded in
-    from rest over 1 s."""
+    from rest over 1 s.
+
+    On an arm that is not the youBot: around :func:`range_center`, |q̇| ≤ min(1, ½ of the
+    URDF's velocity limit) [rad/s or m/s], an infinite position limit taken as π from the centre.
+
+    Raises:
+        OptionError: the model has continuous or free joints (``nq != nv``).
+    """
+    if not _is_youbot(model):
+        return _any_arm_excitation(model, seed)
     q0 = arm_pose(model, FRANTIC_CENTER_DEG)
     vmax = np.ones(model.nv)
     idx = [model.joints[model.getJointId(n)].idx_v for n in ym.ARM_JOINTS]
@@ -140,6 +183,17 @@ def frantic_reference(model: pin.Model, seed: int = 0) -> Excitation:
     return Excitation(q0, model.lowerPositionLimit, model.upperPositionLimit, vmax=vmax, amax=3.0,
                       period=10.0, harmonics=5, seed=seed, margin=0.1, fade=1.0,
                       fade_mode="warp")  # fmt: skip
+
+
+def _any_arm_excitation(model: pin.Model, seed: int) -> Excitation:
+    q0 = range_center(model)
+    lo, hi = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
+    lo[~np.isfinite(lo)] = q0[~np.isfinite(lo)] - np.pi
+    hi[~np.isfinite(hi)] = q0[~np.isfinite(hi)] + np.pi
+    vlim = model.velocityLimit
+    vmax = np.where(np.isfinite(vlim) & (vlim > 0.0), np.minimum(1.0, 0.5 * np.abs(vlim)), 1.0)
+    return Excitation(q0, lo, hi, vmax=vmax, amax=3.0, period=10.0, harmonics=5, seed=seed, margin=0.1,
+                      fade=1.0, fade_mode="warp")  # fmt: skip
 
 
 #: Thesis-convention arm angles [deg] of the ``moderate`` excitation's centre (the fault matrix's

@@ -45,8 +45,8 @@ from typing import Any
 import numpy as np
 
 from control.core.trajectories import smooth_step
-from youbot_model.conventions import TOOL_FRAME
-from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError, UnknownNameError
+from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError
+from youbot_model.robots import tool_frame as resolve_tool_frame
 from youbot_model.validation import as_positive, as_vector
 
 __all__ = ["HandOnPlant", "HandPath", "VirtualHand", "push_path"]
@@ -256,9 +256,9 @@ class HandOnPlant:
     Args:
         plant: a :class:`control.sim.plants.Plant`.
         hand: the :class:`VirtualHand`.
-        frame: the tool frame the hand grips (the plant's tool frame, default
-            :data:`youbot_model.conventions.TOOL_FRAME`): the force is computed at the plant's
-            tool point, so it must be applied there.
+        frame: the tool frame the hand grips (default the plant's ``tool_frame``, else
+            :func:`youbot_model.tool_frame`'s default of the plant's model): the force is
+            computed at the plant's tool point, so it must be applied there.
 
     Raises:
         UnknownNameError: ``frame`` is not a frame of the plant's model (the message lists the
@@ -266,14 +266,14 @@ class HandOnPlant:
             ``force``/``path``, or ``plant`` is not a :class:`control.sim.plants.Plant`.
     """
 
-    def __init__(self, plant: Any, hand: VirtualHand, frame: str = TOOL_FRAME):
+    def __init__(self, plant: Any, hand: VirtualHand, frame: str | None = None):
         model = getattr(plant, "true_model", None)
         if model is None or not all(callable(getattr(plant, a, None)) for a in
                                     ("step", "tool_pose", "tool_velocity", "set_external_wrench")):
             raise OptionError(f"plant: expected a control.sim.plants.Plant, got {type(plant).__name__}")
-        if not isinstance(frame, str) or not model.existFrame(frame):
-            raise UnknownNameError("frame", frame, [f.name for f in model.frames])
-        tool = getattr(plant, "_tool_name", frame)
+        tool = getattr(plant, "tool_frame", None)
+        tool = resolve_tool_frame(model, tool if isinstance(tool, str) else None)
+        frame = resolve_tool_frame(model, tool if frame is None else frame)
         if frame != tool:
             raise OptionError(f"frame: the hand's force is computed at the plant's tool frame {tool!r}, "
                               f"so it must be applied there; got {frame!r}")  # fmt: skip

@@ -14,6 +14,15 @@ Two layouts exist:
   ``joint_names``; ``base_pose`` (n, 3) [m, m, rad] for a moving base.  :func:`load_log` renames
   ``p``, ``R``, ``p_d``, ``R_d`` to ``tool_pos``, ``tool_rot``, ``tool_pos_d``, ``tool_rot_d``.
 
+* **recording** (a real robot's run, or any log without a tool path or a reference): ``t`` (n,)
+  [s], ``q`` (n, nv) [rad], optional ``dq`` [rad/s] and ``tau`` [N·m]; a ``.npz`` file with just
+  these fields, a CSV, a ``rostopic echo -p`` CSV or a ROS 1 / ROS 2 bag of
+  ``sensor_msgs/JointState`` — read by :func:`youbot_model.identify.read_joint_states`, the
+  identification's reader (joints by name, times from the header stamps, optional checks of the
+  sample times and the joint limits and the thesis angle convention).  :func:`load_log` adds the
+  tool path ``tool_pos``, ``tool_rot`` by forward kinematics of the model's tool frame
+  (:func:`youbot_model.tool_frame`); a recording has no reference (no ``tool_pos_d``, ``q_d``).
+
 The model variant is the log's ``base``/``params`` when present; otherwise ``base`` follows from
 the joint names (``base_x`` → ``"planar"``, ``base_yaw`` → ``"yaw"``, else ``"fixed"``) or, with
 no names either, from the number of joints (5, 6, 8), and ``params`` is ``"kuka"``.
@@ -82,6 +91,10 @@ def jsonable(x: Any) -> Any:
 
 
 _KINEMATIC_RENAMES = {"p": "tool_pos", "R": "tool_rot", "p_d": "tool_pos_d", "R_d": "tool_rot_d"}
+#: A log holding none of these is a recording (no tool path and no reference).
+_SIMULATED = ("tool_pos", "tool_rot", "p", "R", "tool_pos_d", "p_d", "q_d", "e")
+#: The fields of a recording taken over from a ``.npz`` file besides t, q, dq, tau, joint_names.
+_RECORDING_META = ("base", "params", "effort_limit")
 #: Fields with one row per sample of ``t`` and their trailing shape ("nv" = one column per joint).
 _PER_SAMPLE: dict[str, tuple[object, ...]] = {
     "q": ("nv",), "dq": ("nv",), "q_d": ("nv",), "dq_d": ("nv",), "ddq_d": ("nv",), "e": ("nv",),
@@ -97,17 +110,22 @@ class Log:
     Attributes:
         arrays: the fields (closed-loop names, see the module docstring).
         path: the file it was read from, if any.
-        kind: ``"closed-loop"`` or ``"kinematic"``.
+        kind: ``"closed-loop"``, ``"kinematic"`` or ``"recording"``.
         base, params: the model variant (see the module docstring).
         joint_names: names of the columns of ``q`` (nv,).
         metrics: the run's metrics (``result.json`` beside the file, or the result's), maybe empty.
+        notes: warnings about a recording (checks let through with ``force``).
     """
 
-    def __init__(self, arrays: dict[str, np.ndarray], path: Path | None, metrics: dict[str, Any]):
+    def __init__(self, arrays: dict[str, np.ndarray], path: Path | None, metrics: dict[str, Any],
+                 notes: tuple[str, ...] = ()):  # fmt: skip
         self.path = path
         self.metrics = dict(metrics)
+        self.notes = tuple(notes)
+        recording = not any(k in arrays for k in _SIMULATED)
         self.arrays = {_KINEMATIC_RENAMES.get(k, k): v for k, v in arrays.items()}
-        self.kind = "kinematic" if "p" in arrays and "tool_pos" not in arrays else "closed-loop"
+        self.kind = "kinematic" if "p" in arrays and "tool_pos" not in arrays else \
+            "recording" if recording else "closed-loop"
         self._where = str(path) if path is not None else "log"
         self.require("t", "q")
         t, q = self.arrays["t"], self.arrays["q"]
@@ -151,7 +169,9 @@ class Log:
         parts = [str(m[k]) for k in ("scenario", "controller", "plant") if k in m]
         if parts:
             return " / ".join(parts)
-        return self.path.parent.name if self.path is not None else "log"
+        if self.path is None:
+            return "log"
+        return self.path.name if self.kind == "recording" else self.path.parent.name
 
     def require(self, *fields: str, purpose: str = "") -> None:
         """Raise :class:`LogError` naming the first of ``fields`` that the log lacks."""
@@ -193,6 +213,26 @@ class Log:
                 self._fail("joint_names", f"joint {name!r} has {j.nq} coordinates; expected 1")
             out[:, j.idx_q] = q[:, col]
         return out
+
+    def fill_tool_path(self) -> Log:
+        """Add ``tool_pos`` (n, 3) [m] and ``tool_rot`` (n, 3, 3), world frame, by forward
+        kinematics of the model's tool frame (:func:`youbot_model.tool_frame`) where the log lacks
+        them (a recording); samples with non-finite positions get NaN.  Returns the log."""
+        if "tool_pos" in self.arrays and "tool_rot" in self.arrays:
+            return self
+        robot = self.robot()
+        model = robot.model
+        data = model.createData()
+        frame = model.getFrameId(ym.tool_frame(robot))
+        qs = self.configurations(model)
+        pos, rot = np.full((self.n, 3), np.nan), np.full((self.n, 3, 3), np.nan)
+        for k in np.flatnonzero(np.isfinite(qs).all(axis=1)):
+            pin.forwardKinematics(model, data, qs[k])
+            M = pin.updateFramePlacement(model, data, frame)
+            pos[k], rot[k] = M.translation, M.rotation
+        self.arrays.setdefault("tool_pos", pos)
+        self.arrays.setdefault("tool_rot", rot)
+        return self
 
     # ---------------------------------------------------------------- checks
     def _fail(self, field: str, problem: str) -> None:
@@ -255,33 +295,80 @@ class Log:
         return base, self._meta("params") or "kuka"
 
 
-def load_log(source: object) -> Log:
+def load_log(source: object, *, topic: str | None = None, convention: str = "youbot_description",
+             check: bool = False, force: bool = False) -> Log:  # fmt: skip
     """A :class:`Log` from a file, a folder, a result or a dict of arrays.
 
     Args:
         source: a ``log.npz`` path, a folder holding ``log.npz`` (and ``result.json``), a
+            recording (a CSV, a ``rostopic echo -p`` CSV, a ROS 1 ``.bag`` or a ROS 2 bag
+            directory; a ``.npz`` or a mapping with only ``t``, ``q``, ``dq``, ``tau``), a
             :class:`~control.sim.simulation.SimResult` or
             :class:`~control.experiments.kinematic.KinematicResult` (``.log`` and ``.metrics``), a
             mapping of arrays, or a :class:`Log` (returned as is).
+        topic: the JointState topic of a bag (default: its only one).
+        convention: the angle convention of a recording
+            (:data:`youbot_model.identify.CONVENTIONS`); a simulation log is always in
+            ``"youbot_description"``.
+        check: check a recording's sample times and joint limits
+            (:mod:`youbot_model.identify.checks`); simulation logs are not checked.
+        force: with ``check``, let the problems through as warnings (:attr:`Log.notes`).
 
     Raises:
         LogError: no such file, not a readable archive (e.g. truncated), a missing or
-            inconsistent field (the message names it).
+            inconsistent field (the message names it), a failed check.
     """
     if isinstance(source, Log):
         return source
+    options = {"topic": topic, "convention": convention, "check": check, "force": force}
     if isinstance(source, (str, Path)):
-        return _read(Path(source))
+        return _read(Path(source), options)
     if isinstance(source, Mapping):
-        return Log({k: np.asarray(v) for k, v in source.items()}, None, {})
+        arrays = {k: np.asarray(v) for k, v in source.items()}
+        if not any(k in arrays for k in _SIMULATED):
+            return _recording(arrays, None, arrays, {}, options)
+        return _simulated(arrays, None, {}, convention)
     log, metrics = getattr(source, "log", None), getattr(source, "metrics", None)
     if isinstance(log, Mapping):
-        return Log({k: np.asarray(v) for k, v in log.items()}, None, dict(metrics or {}))
+        return _simulated({k: np.asarray(v) for k, v in log.items()}, None, dict(metrics or {}), convention)
     raise LogError(f"expected a log file, a folder, a simulation result or a dict of arrays, got "
                    f"{type(source).__name__}")  # fmt: skip
 
 
-def _read(path: Path) -> Log:
+def _simulated(arrays: dict[str, np.ndarray], path: Path | None, metrics: dict[str, Any],
+               convention: str) -> Log:  # fmt: skip
+    if convention != "youbot_description":
+        raise LogError(f"convention {convention!r} applies to recordings; a simulation log is in the "
+                       "youbot_description convention", path, "q")  # fmt: skip
+    return Log(arrays, path, metrics)
+
+
+def _recording(source: object, path: Path | None, arrays: Mapping[str, np.ndarray], metrics: dict[str, Any],
+               options: dict[str, Any]) -> Log:  # fmt: skip
+    """A recording read by the identification's reader, checked, with its tool path."""
+    from youbot_model.identify import enforce, limit_problems, read_joint_states
+
+    if isinstance(source, Mapping):
+        source = {k: v for k, v in source.items() if k in ("t", "q", "dq", "tau", "joint_names")}
+    js = read_joint_states(source, topic=options["topic"], convention=options["convention"],
+                           force=options["force"], check=options["check"])  # fmt: skip
+    fields = {"t": js.t, "q": js.q, "joint_names": np.array(js.joint_names)}
+    fields.update({k: a for k, a in (("dq", js.dq), ("tau", js.tau)) if a is not None})
+    fields.update({k: np.asarray(arrays[k]) for k in _RECORDING_META if k in arrays})
+    log = Log(fields, path, metrics, js.notes)
+    if options["check"]:
+        problems = limit_problems(js.t, js.q, js.joint_names, log.robot().model, js.source,
+                                  options["convention"])  # fmt: skip
+        log.notes += enforce(problems, options["force"])
+    return log.fill_tool_path()
+
+
+def _read(path: Path, options: dict[str, Any]) -> Log:
+    from youbot_model.identify import bag_path
+
+    bag = bag_path(path)
+    if (bag is not None and bag.exists()) or path.suffix == ".csv":
+        return _recording(path, path, {}, {}, options)
     if path.is_dir():
         path = path / "log.npz"
     if not path.is_file():
@@ -307,4 +394,7 @@ def _read(path: Path) -> Log:
             metrics = json.loads(result.read_text())
         except (OSError, ValueError):
             metrics = {}
-    return Log(arrays, path, metrics if isinstance(metrics, dict) else {})
+    metrics = metrics if isinstance(metrics, dict) else {}
+    if not any(k in arrays for k in _SIMULATED):
+        return _recording(path, path, arrays, metrics, options)
+    return _simulated(arrays, path, metrics, options["convention"])

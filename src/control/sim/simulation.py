@@ -39,6 +39,7 @@ from control.core.adaptive import SUBNET_TORQUES
 from control.core.controller import check_period
 from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import OptionError
+from youbot_model.robots import tool_frame as resolve_tool_frame
 from youbot_model.validation import as_seed, as_vector
 
 __all__ = ["BLOCK", "MAX_DURATION", "Disturbance", "PayloadEvent", "SimConfig", "SimResult", "simulate"]
@@ -448,10 +449,13 @@ class _Logger:
         self.i += 1
 
     def _tool_model(self, plant):
-        """(model, data, frame id) of the tool on the plant's (kinematically exact) model."""
+        """(model, data, frame id) of the run's tool frame (the plant's ``tool_frame``, else
+        :func:`youbot_model.tool_frame`'s default) on the plant's (kinematically exact) model."""
         if self._fk is None:
             model = plant.true_model
-            self._fk = (model, model.createData(), model.getFrameId(TOOL_FRAME))
+            tool = getattr(plant, "tool_frame", None)
+            tool = resolve_tool_frame(model, tool if isinstance(tool, str) else None)  # checked: it exists
+            self._fk = (model, model.createData(), model.getFrameId(tool))
         return self._fk
 
     def _fill_poses(self, m: int) -> None:

@@ -14,7 +14,8 @@ The scene (meshcat paths under ``/meshcat``; world frame, z up, metres):
   logs of a moving base).
 * ``paths/actual`` (blue) and ``paths/desired`` (red): the tool (``gripper_tip``) paths over the
   chosen time window, as polylines.
-* ``markers/desired``: a small red sphere at the desired tool position, animated.
+* ``markers/desired``: a small red sphere at the desired tool position, animated (a recording,
+  which has no reference, draws only the actual path, and the sphere follows the tool).
 
 The animation is a meshcat ``Animation`` (one clip per animated node): frame ``k`` shows the
 log at simulated time ``start + k·speed/fps`` (joint positions linearly interpolated between
@@ -212,7 +213,7 @@ def draw(vis: meshcat.Visualizer, log: object, speed: float = 1.0, start: float 
     """
     log = load_log(log)
     log.require("t", "q", purpose="for playback")
-    log.require("tool_pos", "tool_pos_d", purpose="to draw the tool paths")
+    log.require("tool_pos", *_reference(log), purpose="to draw the tool paths")
     ts, rate, m = _window(log, speed, start, stop, fps)
     robot = log.robot()
     model, gmodel = robot.model, robot.visual_model
@@ -249,6 +250,8 @@ def draw(vis: meshcat.Visualizer, log: object, speed: float = 1.0, start: float 
     pts = {}
     paths = (("actual", "tool_pos", ACTUAL_COLOR), ("desired", "tool_pos_d", DESIRED_COLOR))
     for name, field, color in paths:
+        if field not in log:  # a recording has no reference
+            continue
         p = log[field][:m][window]
         p = p[np.isfinite(p).all(axis=1)]
         if p.shape[0] > MAX_PATH_POINTS:
@@ -257,7 +260,7 @@ def draw(vis: meshcat.Visualizer, log: object, speed: float = 1.0, start: float 
         if p.shape[0] >= 2:
             vis["paths"][name].set_object(mg.Line(mg.PointsGeometry(p.T.astype(np.float32)),
                                                   mg.LineBasicMaterial(color=color)))  # fmt: skip
-    desired = _interp(log.t[:m], log["tool_pos_d"][:m], ts)
+    desired = _interp(log.t[:m], log["tool_pos_d" if "tool_pos_d" in log else "tool_pos"][:m], ts)
     marker = vis["markers"]["desired"]
     red = mg.MeshPhongMaterial(color=DESIRED_COLOR, opacity=0.8, transparent=True)
     marker.set_object(mg.Sphere(0.006), red)
@@ -283,6 +286,11 @@ def draw(vis: meshcat.Visualizer, log: object, speed: float = 1.0, start: float 
     everything = [p for p in pts.values() if p.size] + [P[:, :3, 3] for P in poses.values()]
     _camera(vis, np.vstack(everything))
     return PlaybackInfo(float(ts[0]), float(ts[-1]), float(speed), float(rate), int(ts.size))
+
+
+def _reference(log: Log) -> tuple[str, ...]:
+    """The desired tool path's field, which a recording lacks (then the marker follows the tool)."""
+    return () if log.kind == "recording" else ("tool_pos_d",)
 
 
 def _translation(p: np.ndarray) -> np.ndarray:
@@ -522,7 +530,7 @@ def serve(log: object, port: int | None = None, zmq_url: str | None = None, host
     """
     out = out or sys.stdout
     log = load_log(log)
-    log.require("t", "q", "tool_pos", "tool_pos_d", purpose="for playback")
+    log.require("t", "q", "tool_pos", *_reference(log), purpose="for playback")
     if zmq_url:
         web_url = _probe(zmq_url, connect_timeout)
         vis = _connect(zmq_url)

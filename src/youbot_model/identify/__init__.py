@@ -1,7 +1,7 @@
 """Identification of the arm's inertial and friction parameters from a logged excitation run.
 
-From a log of joint positions, velocities and torques (our ``log.npz`` or a CSV recorded from a
-real arm, see :func:`load_recording`) this package estimates
+From a log of joint positions, velocities and torques (our ``log.npz``, a CSV or a ROS bag recorded
+from a real arm, see :func:`load_recording`) this package estimates
 
 1. the **base parameters** (the identifiable combinations of the 10 inertial parameters per
    body, :func:`youbot_model.dynamics.base_parameters`) and the **friction coefficients**
@@ -31,8 +31,15 @@ fixed to it: body 5 is ``arm_link_5`` + the gripper palm + the two (locked) fing
 One module per step (every public name is re-exported here: ``from youbot_model import
 identify as idf; idf.identify(...)``):
 
-* :mod:`~youbot_model.identify.recording`: the input, ``log.npz``, CSV or a mapping
-  (:class:`Recording`, :func:`load_recording`, :func:`save_csv`);
+* :mod:`~youbot_model.identify.recording`: the input, ``log.npz``, CSV, a ROS recording or a
+  mapping (:class:`Recording`, :func:`load_recording`, :func:`read_joint_states`,
+  :func:`save_csv`);
+* :mod:`~youbot_model.identify.ros`: ``sensor_msgs/JointState`` from ROS 1 and ROS 2 bags and
+  ``rostopic echo -p`` CSV files (:class:`JointStates`, :func:`read_bag`,
+  :func:`read_rostopic_csv`);
+* :mod:`~youbot_model.identify.checks`: the recording's plausibility (sample times, joint
+  limits, the angle convention: :func:`time_problems`, :func:`limit_problems`,
+  :func:`convert_convention`);
 * :mod:`~youbot_model.identify.preprocessing`: resampling, the zero-phase filter, the derivatives,
   the trimming and the regressor rows (:class:`FilterSettings`, :func:`prepare`,
   :func:`regressors`);
@@ -48,6 +55,17 @@ identify as idf; idf.identify(...)``):
   (:func:`perturbed_robot`, :func:`synthetic_log`).
 """
 
+from youbot_model.identify.checks import (
+    CONVENTIONS,
+    GAP_FACTOR,
+    LIMIT_TOLERANCE,
+    PERIOD_RANGE,
+    convert_convention,
+    enforce,
+    increasing_order,
+    limit_problems,
+    time_problems,
+)
 from youbot_model.identify.fit import identify
 from youbot_model.identify.params_io import gripper_parameters, link_parameters, write_params
 from youbot_model.identify.physical import log_cholesky, pseudo_inertia
@@ -62,7 +80,14 @@ from youbot_model.identify.preprocessing import (
     regressors,
     sample_period,
 )
-from youbot_model.identify.recording import CSV_COLUMNS, CSV_TIME, Recording, load_recording, save_csv
+from youbot_model.identify.recording import (
+    CSV_COLUMNS,
+    CSV_TIME,
+    Recording,
+    load_recording,
+    read_joint_states,
+    save_csv,
+)
 from youbot_model.identify.result import (
     CONSISTENCY_LEVEL,
     PARAMETER_NAMES,
@@ -72,6 +97,14 @@ from youbot_model.identify.result import (
     IdentificationResult,
     base_parameter_labels,
     body_labels,
+)
+from youbot_model.identify.ros import (
+    JOINT_STATE_TYPES,
+    JointStates,
+    bag_path,
+    is_rostopic_csv,
+    read_bag,
+    read_rostopic_csv,
 )
 from youbot_model.identify.synthetic import (
     TRUTH_FIELDS,
@@ -84,37 +117,53 @@ from youbot_model.identify.wls import WLSFit, weighted_least_squares
 
 __all__ = [
     "CONSISTENCY_LEVEL",
+    "CONVENTIONS",
     "COULOMB_WIDTH",
     "CSV_COLUMNS",
     "CSV_TIME",
     "DEFAULT_CUTOFF",
     "DEFAULT_ORDER",
+    "GAP_FACTOR",
+    "JOINT_STATE_TYPES",
+    "LIMIT_TOLERANCE",
     "PARAMETER_NAMES",
     "PARAMETER_UNITS",
+    "PERIOD_RANGE",
     "TRUTH_FIELDS",
     "Consistency",
     "Evaluation",
     "FilterSettings",
     "IdentificationResult",
+    "JointStates",
     "Recording",
     "Samples",
     "WLSFit",
+    "bag_path",
     "base_parameter_labels",
     "body_labels",
+    "convert_convention",
+    "enforce",
     "filter_settings",
     "gripper_parameters",
     "identify",
+    "increasing_order",
+    "is_rostopic_csv",
+    "limit_problems",
     "link_parameters",
     "load_recording",
     "log_cholesky",
     "perturbed_robot",
     "prepare",
     "pseudo_inertia",
+    "read_bag",
+    "read_joint_states",
+    "read_rostopic_csv",
     "regressors",
     "sample_period",
     "save_csv",
     "stored_truth",
     "synthetic_log",
+    "time_problems",
     "truth_arrays",
     "weighted_least_squares",
     "write_params",

@@ -1,10 +1,13 @@
-"""The input of the identification: a logged run read from ``log.npz``, a CSV or a mapping.
+"""The input of the identification: a logged run read from ``log.npz``, a CSV, a ROS bag or a mapping.
 
 :func:`load_recording` reads our ``log.npz`` (``youbot simulate ... --out DIR``, or
 :func:`~youbot_model.identify.synthetic.synthetic_log` saved with ``numpy.savez``), a CSV
-recorded from a real arm (the columns of :data:`CSV_COLUMNS`) or an in-memory mapping, checks
-shapes, finiteness and sample times, and returns a :class:`Recording` (SI units);
-:func:`save_csv` writes the CSV it reads.
+recorded from a real arm (the columns of :data:`CSV_COLUMNS`), a ``rostopic echo -p`` CSV or a
+ROS 1 / ROS 2 bag of ``sensor_msgs/JointState`` (:mod:`youbot_model.identify.ros`) or an
+in-memory mapping, checks shapes, finiteness, sample times and (given a model) the joint limits
+(:mod:`youbot_model.identify.checks`), and returns a :class:`Recording` (SI units);
+:func:`read_joint_states` reads the same sources without requiring torques (what a playback
+needs); :func:`save_csv` writes the CSV it reads.
 """
 
 from __future__ import annotations
@@ -15,10 +18,20 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
+import pinocchio as pin
 
+from youbot_model.conventions import ARM_JOINTS
 from youbot_model.exceptions import LogError
+from youbot_model.identify.checks import (
+    convert_convention,
+    enforce,
+    increasing_order,
+    limit_problems,
+    time_problems,
+)
+from youbot_model.identify.ros import JointStates, bag_path, is_rostopic_csv, read_bag, read_rostopic_csv
 
-__all__ = ["CSV_COLUMNS", "CSV_TIME", "Recording", "load_recording", "save_csv"]
+__all__ = ["CSV_COLUMNS", "CSV_TIME", "Recording", "load_recording", "read_joint_states", "save_csv"]
 
 
 class Recording(NamedTuple):
@@ -33,6 +46,7 @@ class Recording(NamedTuple):
         source: where it came from (a path, or ``"<memory>"``), for messages.
         noise_std: the torque noise's standard deviation per joint [N·m] when known
             (synthetic logs store it as ``tau_noise_std``), else None.
+        notes: warnings about the recording (problems let through with ``force``).
     """
 
     t: np.ndarray
@@ -42,6 +56,7 @@ class Recording(NamedTuple):
     joint_names: tuple[str, ...]
     source: str = "<memory>"
     noise_std: np.ndarray | None = None
+    notes: tuple[str, ...] = ()
 
     @property
     def n(self) -> int:
@@ -59,8 +74,10 @@ CSV_COLUMNS = {
 CSV_TIME = ("t", "time")
 
 
-def load_recording(source: object, joint_names: tuple[str, ...] | None = None) -> Recording:
-    """Read a logged run from a ``.npz`` or ``.csv`` file, a mapping, or pass a Recording through.
+def load_recording(source: object, joint_names: tuple[str, ...] | None = None, *, topic: str | None = None,
+                   convention: str = "youbot_description", model: pin.Model | None = None,
+                   force: bool = False) -> Recording:  # fmt: skip
+    """Read a logged run from a file or a mapping, check it, or pass a Recording through.
 
     ``.npz`` (``control.experiments.scenarios.save``,
     :func:`~youbot_model.identify.synthetic.synthetic_log`): arrays ``t`` (N,) [s], ``q``,
@@ -79,21 +96,75 @@ def load_recording(source: object, joint_names: tuple[str, ...] | None = None) -
     The number of joints n is the largest i with a position column; positions and torques are
     required for every joint, velocities for all or none.
 
+    ROS recordings of ``sensor_msgs/JointState`` (:mod:`youbot_model.identify.ros`): a
+    ``rostopic echo -p`` CSV (header ``%time,field.header.stamp,...``), a ROS 1 ``.bag``, a ROS 2
+    bag directory (sqlite3 ``.db3`` or ``.mcap`` storage); the joints ``joint_names`` (default:
+    the model's, else :data:`~youbot_model.conventions.ARM_JOINTS`) are picked by name; times
+    from the header stamps [ns], counted from the first sample.
+
+    Checks (:mod:`youbot_model.identify.checks`; a :class:`LogError`, or with ``force`` a
+    warning in :attr:`Recording.notes`): the sample times (period, order, duplicates, gaps; with
+    ``force`` the samples are sorted by time and repeated stamps dropped) and, given ``model``,
+    the joint limits.  A Recording passed in is only checked for shapes and increasing times.
+
     Args:
         source: path (``str`` or ``Path``), a mapping of arrays, or a :class:`Recording`.
-        joint_names: names for the CSV name forms (default ``arm_joint_1`` …).
+        joint_names: names for the CSV name forms (default ``arm_joint_1`` …), the joints to
+            pick from ROS recordings.
+        topic: the JointState topic of a bag (default: its only one).
+        convention: the angle convention of the file (:data:`~youbot_model.identify.checks.CONVENTIONS`);
+            ``"thesis"`` angles are converted to the models' ``"youbot_description"`` ones.
+        model: the robot whose joint limits the positions must respect (None: not checked).
+        force: let the checks' problems through as warnings.
 
     Raises:
         LogError: a missing file or field, unreadable content, wrong shapes, non-finite values,
-            times that do not increase; the message names the file and the field.
+            times that do not increase, a failed check; the message names the file and the field.
     """
     if isinstance(source, Recording):
         return _checked(source)
+    js, noise = _read(source, joint_names, topic, model)
+    js = _inspect(js, model, convention, force, check=True)
+    if js.tau is None:
+        raise LogError("missing joint torques (efforts) [N*m], needed for the identification", js.source,
+                       "tau")  # fmt: skip
+    return _checked(Recording(js.t, js.q, js.dq, js.tau, js.joint_names, js.source, noise, js.notes))
+
+
+def read_joint_states(source: object, joint_names: tuple[str, ...] | None = None, *, topic: str | None = None,
+                      convention: str = "youbot_description", model: pin.Model | None = None,
+                      force: bool = False, check: bool = True) -> JointStates:  # fmt: skip
+    """A recorded joint trajectory from any source :func:`load_recording` reads, torques optional.
+
+    The same reading and checks as :func:`load_recording` (``check=False``: only the shapes,
+    finiteness and increasing times, and the convention's conversion), but ``tau`` and ``dq``
+    may be None: a bare ``(t, q)`` recording is enough (e.g. for a playback).
+
+    Raises:
+        LogError: as :func:`load_recording`.
+    """
+    if isinstance(source, JointStates):
+        js = source
+    elif isinstance(source, Recording):
+        js = JointStates(source.t, source.q, source.dq, source.tau, source.joint_names, source.source,
+                         source.notes)  # fmt: skip
+    else:
+        js = _read(source, joint_names, topic, model)[0]
+    return _inspect(js, model, convention, force, check)
+
+
+def _read(source: object, joint_names: tuple[str, ...] | None, topic: str | None,
+          model: pin.Model | None) -> tuple[JointStates, np.ndarray | None]:  # fmt: skip
+    """The recording as read (shapes and finiteness checked) and its noise std [N*m] if stored."""
     if isinstance(source, Mapping):
         return _from_arrays(source, "<memory>")
     if not isinstance(source, (str, Path)):
         raise LogError(f"expected a path, a mapping of arrays or a Recording, got {type(source).__name__}")
     path = Path(source)
+    wanted = joint_names or (tuple(model.names)[1:] if model is not None else ARM_JOINTS)
+    bag = bag_path(path)
+    if bag is not None and bag.exists():
+        return _shapes(read_bag(path, wanted, topic)), None
     if path.is_dir() and (path / "log.npz").is_file():
         path = path / "log.npz"
     if not path.is_file():
@@ -106,19 +177,50 @@ def load_recording(source: object, joint_names: tuple[str, ...] | None = None) -
             raise LogError(f"not a readable .npz file: {exc}", path) from exc
         return _from_arrays(arrays, str(path))
     if path.suffix == ".csv":
-        return _read_csv(path, joint_names)
-    raise LogError(f"unknown log format {path.suffix!r}; expected .npz or .csv", path)
+        header = _csv_header(path)
+        if is_rostopic_csv(header):
+            return _shapes(read_rostopic_csv(path, wanted)), None
+        return _read_csv(path, joint_names), None
+    raise LogError(f"unknown log format {path.suffix!r}; expected .npz, .csv, .bag or a ROS 2 bag directory",
+                   path)  # fmt: skip
 
 
-def _from_arrays(arrays: Mapping[str, Any], where: str) -> Recording:
-    for key in ("t", "q", "tau"):
+def _inspect(js: JointStates, model: pin.Model | None, convention: str, force: bool,
+             check: bool) -> JointStates:  # fmt: skip
+    """The convention's conversion, then the checks (module docstring)."""
+    q, dq, tau = convert_convention(js.q, js.dq, js.tau, js.joint_names, convention, js.source)
+    t, notes = js.t, list(js.notes)
+    if check:
+        notes += enforce(time_problems(t, js.source), force)
+        if force and not np.all(np.diff(t) > 0):
+            keep = increasing_order(t)
+            notes.append(f"{js.source}: sorted by time, {t.size - keep.size} repeated sample(s) dropped")
+            t, q = t[keep], q[keep]
+            dq, tau = (None if a is None else a[keep] for a in (dq, tau))
+        if model is not None:
+            notes += enforce(limit_problems(t, q, js.joint_names, model, js.source, convention), force)
+    out = JointStates(t, q, dq, tau, js.joint_names, js.source, tuple(notes))
+    _increasing(out.t, out.source)
+    return out
+
+
+def _csv_header(path: Path) -> list[str]:
+    try:
+        with path.open(newline="") as fh:
+            return [h.strip() for h in next(csv.reader(fh), [])]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise LogError(f"not a readable CSV file: {exc}", path) from exc
+
+
+def _from_arrays(arrays: Mapping[str, Any], where: str) -> tuple[JointStates, np.ndarray | None]:
+    for key in ("t", "q"):
         if key not in arrays:
             raise LogError("missing field", where, key)
     try:
         t = np.asarray(arrays["t"], dtype=float)
         q = np.asarray(arrays["q"], dtype=float)
-        tau = np.asarray(arrays["tau"], dtype=float)
-        dq = None if arrays.get("dq") is None else np.asarray(arrays["dq"], dtype=float)
+        dq, tau = (None if arrays.get(k) is None else np.asarray(arrays[k], dtype=float)
+                   for k in ("dq", "tau"))  # fmt: skip
         noise = arrays.get("tau_noise_std")
         noise = None if noise is None else np.asarray(noise, dtype=float).reshape(-1)
     except (TypeError, ValueError) as exc:
@@ -126,15 +228,18 @@ def _from_arrays(arrays: Mapping[str, Any], where: str) -> Recording:
     n = q.shape[1] if q.ndim == 2 else 0
     names = arrays.get("joint_names")
     names = tuple(str(s) for s in np.asarray(names).reshape(-1)) if names is not None else _names(n)
-    return _checked(Recording(t, q, dq, tau, names, where, noise))
+    js = _shapes(JointStates(t, q, dq, tau, names, where))
+    if noise is not None and (noise.shape != (n,) or not np.all(np.isfinite(noise)) or np.any(noise < 0)):
+        raise LogError(f"expected {n} finite values >= 0 [N*m], got {noise}", where, "tau_noise_std")
+    return js, noise
 
 
 def _names(n: int) -> tuple[str, ...]:
     return tuple(f"arm_joint_{i}" for i in range(1, n + 1))
 
 
-def _checked(r: Recording) -> Recording:
-    """Shape, finiteness and time checks of a recording (LogError naming the field)."""
+def _shapes(r: JointStates) -> JointStates:
+    """Shape and finiteness checks of a recording (LogError naming the field)."""
     where = r.source
     if r.t.ndim != 1 or r.t.size < 2:
         raise LogError(f"expected a vector of at least 2 sample times [s], got shape {r.t.shape}", where, "t")
@@ -151,19 +256,31 @@ def _checked(r: Recording) -> Recording:
             k, col = bad[0], (f", column {bad[1]}" if len(bad) > 1 else "")
             when = f" (t = {float(r.t[k])!r} s)" if name != "t" else ""
             raise LogError(f"non-finite value {float(a[bad])!r} at sample {k}{col}{when}", where, name)
-    if not np.all(np.diff(r.t) > 0):
-        k = int(np.flatnonzero(np.diff(r.t) <= 0)[0])
-        raise LogError(f"sample times do not increase at sample {k + 1} ({r.t[k]!r} -> {r.t[k + 1]!r} s)",
-                       where, "t")  # fmt: skip
     if len(r.joint_names) != n:
         raise LogError(f"expected {n} joint names, got {len(r.joint_names)}", where, "joint_names")
-    if r.noise_std is not None and (r.noise_std.shape != (n,) or not np.all(np.isfinite(r.noise_std))
-                                    or np.any(r.noise_std < 0)):  # fmt: skip
-        raise LogError(f"expected {n} finite values >= 0 [N*m], got {r.noise_std}", where, "tau_noise_std")
     return r
 
 
-def _read_csv(path: Path, joint_names: tuple[str, ...] | None) -> Recording:
+def _increasing(t: np.ndarray, where: str) -> None:
+    if not np.all(np.diff(t) > 0):
+        k = int(np.flatnonzero(np.diff(t) <= 0)[0])
+        a, b = float(t[k]), float(t[k + 1])
+        raise LogError(f"sample times do not increase at sample {k + 1} ({a!r} -> {b!r} s)",
+                       where, "t")  # fmt: skip
+
+
+def _checked(r: Recording) -> Recording:
+    """Shape, finiteness and time checks of a recording (LogError naming the field)."""
+    _shapes(JointStates(r.t, r.q, r.dq, r.tau, r.joint_names, r.source))
+    _increasing(r.t, r.source)
+    n = r.q.shape[1]
+    if r.noise_std is not None and (r.noise_std.shape != (n,) or not np.all(np.isfinite(r.noise_std))
+                                    or np.any(r.noise_std < 0)):  # fmt: skip
+        raise LogError(f"expected {n} finite values >= 0 [N*m], got {r.noise_std}", r.source, "tau_noise_std")
+    return r
+
+
+def _read_csv(path: Path, joint_names: tuple[str, ...] | None) -> JointStates:
     try:
         with path.open(newline="") as fh:
             rows = list(csv.reader(fh))
@@ -191,16 +308,16 @@ def _read_csv(path: Path, joint_names: tuple[str, ...] | None) -> Recording:
     if n == 0:
         raise LogError(f"no position column (q1 or {names[0]}_position); header: {header}", path, "q1")
     cols: dict[str, list[str | None]] = {k: [column(k, i) for i in range(1, n + 1)] for k in CSV_COLUMNS}
-    for kind in ("tau", "q"):
-        missing = [CSV_COLUMNS[kind][0].format(i=i + 1) for i, c in enumerate(cols[kind]) if c is None]
-        if missing:
-            raise LogError(f"missing column(s) {', '.join(missing)} (n = {n} joints)", path, missing[0])
-    present = [c is not None for c in cols["dq"]]
-    if any(present) and not all(present):
-        missing = [f"dq{i + 1}" for i, p in enumerate(present) if not p]
-        raise LogError(f"velocities must be given for all joints or none; missing {', '.join(missing)}",
-                       path, missing[0])  # fmt: skip
-    wanted = [tcol, *cols["q"], *(cols["dq"] if all(present) else []), *cols["tau"]]
+    present = {k: [c is not None for c in cols[k]] for k in ("dq", "tau")}
+    for kind in ("tau", "dq"):
+        if any(present[kind]) and not all(present[kind]):
+            missing = [CSV_COLUMNS[kind][0].format(i=i + 1) for i, p in enumerate(present[kind]) if not p]
+            problem = (f"velocities must be given for all joints or none; missing {', '.join(missing)}"
+                       if kind == "dq" else f"missing column(s) {', '.join(missing)} (n = {n} joints): "
+                       "torques must be given for all joints or none")  # fmt: skip
+            raise LogError(problem, path, missing[0])
+    has = {k: all(present[k]) for k in ("dq", "tau")}
+    wanted = [tcol, *cols["q"], *(cols["dq"] if has["dq"] else []), *(cols["tau"] if has["tau"] else [])]
     idx = [col[c] for c in wanted]  # type: ignore[index]
     data = np.empty((len(rows) - 1, len(idx)))
     for r, row in enumerate(rows[1:]):
@@ -212,9 +329,9 @@ def _read_csv(path: Path, joint_names: tuple[str, ...] | None) -> Recording:
             except ValueError:
                 raise LogError(f"line {r + 2}: not a number: {row[k]!r}", path, wanted[c]) from None
     q = data[:, 1 : 1 + n]
-    dq = data[:, 1 + n : 1 + 2 * n] if all(present) else None
-    tau = data[:, -n:]
-    return _checked(Recording(data[:, 0], q, dq, tau, tuple(names[:n]), str(path)))
+    dq = data[:, 1 + n : 1 + 2 * n] if has["dq"] else None
+    tau = data[:, -n:] if has["tau"] else None
+    return _shapes(JointStates(data[:, 0], q, dq, tau, tuple(names[:n]), str(path)))
 
 
 def save_csv(recording: object, path: str | Path) -> Path:

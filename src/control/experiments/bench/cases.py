@@ -1,10 +1,11 @@
 """The states the benchmark cycles through, and the objects it times (:class:`Case`).
 
-For one youBot variant: the controllers (adaptive, with the subnet torques recorded, on the
-Python code, with the learned residual subnet), the guidance, the loops, the plants, and a cycle
-of consistent states near the circles' start pose (away from singularities): joint states, the
-Cartesian samples the guidance tracks (the tool's own pose moved by :data:`OFFSET`: a tracking
-error of ~1e-4 rad, no torque saturates) and the guidance's targets at each.
+For one youBot variant (or any other arm, ``Case(..., robot=)``): the controllers (adaptive, with
+the subnet torques recorded, on the Python code, with the learned residual subnet), the guidance,
+the loops, the plants, and a cycle of consistent states near the circles' start pose (away from
+singularities; another arm: the middle of its joint ranges): joint states, the Cartesian samples
+the guidance tracks (the tool's own pose moved by :data:`OFFSET`: a tracking error of ~1e-4 rad,
+no torque saturates) and the guidance's targets at each.
 """
 
 from __future__ import annotations
@@ -21,9 +22,8 @@ from control.core.guidance import JacobianGuidance
 from control.core.loop import CartesianLoop
 from control.core.trajectories import CartesianSample
 from control.experiments.controllers import NN_OPTIONS
-from control.experiments.setups import CIRCLE_START_DEG, arm_pose
+from control.experiments.setups import CIRCLE_START_DEG, arm_pose, range_center
 from youbot_model import poe
-from youbot_model.conventions import TOOL_FRAME
 from youbot_model.perturb import perturbed_model
 
 __all__ = ["OFFSET", "PERIOD", "Case", "hold_torque"]
@@ -41,9 +41,14 @@ class Case:
 
     Args:
         base: the youBot variant (``"fixed"``, ``"yaw"``, ``"planar"``; the planar model's
-            guidance solves every joint, ``base="freedoms"``).
+            guidance solves every joint, ``base="freedoms"``); with ``robot``, its label.
         with_mujoco: also build the MuJoCo plant.
         n_states: the number of states in the cycle.
+        robot: another arm (a RobotWrapper of :func:`youbot_model.load_robot`) instead of the
+            youBot: its states cycle around the middle of its joint ranges
+            (:func:`~control.experiments.setups.range_center`), its tool frame is ``tool`` (default
+            :func:`youbot_model.tool_frame`'s) and the MuJoCo plant needs its URDF.
+        tool: the tool frame of ``robot``.
 
     Attributes:
         q, dq: (N, nv) states [rad, rad/s] near :data:`~control.experiments.setups.CIRCLE_START_DEG`
@@ -55,28 +60,31 @@ class Case:
             plants (``plants``, ``plant_py``) that are timed.
     """
 
-    def __init__(self, base: str, with_mujoco: bool, n_states: int = 1000):
+    def __init__(self, base: str, with_mujoco: bool, n_states: int = 1000, robot: Any = None,
+                 tool: str | None = None):  # fmt: skip
         self.base = base
         self.N = N = n_states
-        self.robot = robot = ym.load(base)
+        self.robot = robot = ym.load(base) if robot is None else robot
         self.model = m = robot.model
         self.data = m.createData()
         self.nv = m.nv
-        self.fid = m.getFrameId(TOOL_FRAME)
+        self.tool = tool = ym.tool_frame(robot, tool)  # gripper_tip for the youBot
+        self.fid = m.getFrameId(tool)
         believed = perturbed_model(m, 0.5, 0)
         self.ctrl = AdaptiveController(m, init=believed, record_subnets=False)
         self.ctrl_sub = AdaptiveController(m, init=believed, record_subnets=True)
         mode = "arm" if base != "planar" else "freedoms"
-        self.guidance = JacobianGuidance(m, TOOL_FRAME, base=mode)
+        self.guidance = JacobianGuidance(m, tool, base=mode)
         # the same objects on the Python code (fast=False), timed side by side
         self.ctrl_py = AdaptiveController(m, init=believed, record_subnets=False, fast=False)
         # with the learned residual subnet ("adaptive-nn", NN_OPTIONS)
         self.ctrl_nn = AdaptiveController(m, init=believed, record_subnets=False, **NN_OPTIONS)
         self.ctrl_nn_py = AdaptiveController(m, init=believed, record_subnets=False, fast=False, **NN_OPTIONS)
-        self.guidance_py = JacobianGuidance(m, TOOL_FRAME, base=mode, fast=False)
+        self.guidance_py = JacobianGuidance(m, tool, base=mode, fast=False)
         self.loop = CartesianLoop(self.guidance, self.ctrl)
         self.loop_nn = CartesianLoop(self.guidance, self.ctrl_nn)
-        q_c = arm_pose(m, CIRCLE_START_DEG)  # the circles' start: tool forward and down, no singularity
+        # the circles' start: tool forward and down, no singularity (another arm: mid-range)
+        q_c = arm_pose(m, CIRCLE_START_DEG) if m.existJointName(ym.ARM_JOINTS[0]) else range_center(m)
         k = np.arange(N)[:, None]
         j = np.arange(m.nv)[None, :]
         self.q = q_c + 0.05 * np.sin(2 * np.pi * k / N * (1 + j))
@@ -102,14 +110,14 @@ class Case:
         for q, dq, s in zip(self.q_list, self.dq_list, self.samples, strict=True):
             res = self.guidance.update(q, dq, s)
             self.targets.append((q + res.e_q, res.dq_d, res.ddq_d))
-        self.pm = poe.extract(m, TOOL_FRAME)
+        self.pm = poe.extract(m, tool)
         self.plants: dict[str, Any] = {}
         from control.sim.plants import MuJoCoPlant, PinocchioPlant
 
-        self.plants["pinocchio"] = PinocchioPlant(robot)
-        self.plant_py = PinocchioPlant(robot, fast=False)
+        self.plants["pinocchio"] = PinocchioPlant(robot, tool_frame=tool)
+        self.plant_py = PinocchioPlant(robot, fast=False, tool_frame=tool)
         if with_mujoco:
-            self.plants["mujoco"] = MuJoCoPlant(robot)
+            self.plants["mujoco"] = MuJoCoPlant(robot, tool_frame=tool)
 
 
 def hold_torque(m: pin.Model, d: pin.Data, q: np.ndarray, dq: np.ndarray, q_t: np.ndarray) -> np.ndarray:

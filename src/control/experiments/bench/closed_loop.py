@@ -15,12 +15,15 @@ from control.experiments.scenarios import run_scenario
 __all__ = ["closed_loop", "profile_report"]
 
 
-def closed_loop(plant: str, duration: float, **controller_options: Any) -> dict[str, float]:
+def closed_loop(plant: str, duration: float, robot: Any = None, tool: str | None = None,
+                **controller_options: Any) -> dict[str, float]:  # fmt: skip
     """``frantic`` at :data:`~control.experiments.bench.cases.PERIOD` on ``plant`` for
     ``duration`` simulated seconds: the real-time factor, the wall time [s] and per period [µs],
-    stability and the final joint error [rad]."""
+    stability and the final joint error [rad].  ``robot``, ``tool``: another arm and its tool
+    frame (:func:`control.experiments.scenarios.run_scenario`'s)."""
+    arm = {} if robot is None else {"robot": robot, "tool": tool}
     res = run_scenario("frantic", plant=plant, duration=duration, progress=False,
-                       controller_options=controller_options or None)  # fmt: skip
+                       controller_options=controller_options or None, **arm)  # fmt: skip
     mt = res.metrics
     steps = round(mt["duration_s"] / PERIOD)
     return {"realtime_factor": float(mt["realtime_factor"]), "wall_time_s": float(mt["wall_time_s"]),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from control.experiments.bench.cases import PERIOD, Case
@@ -33,7 +34,7 @@ QUANTITIES = (
 
 def run(quick: bool = False, repeat: int | None = None, sim_duration: float | None = None,
         bases: tuple[str, ...] = ("fixed", "planar"), log: Callable[[str], None] | None = None,
-        profile: int = 0) -> dict[str, Any]:  # fmt: skip
+        profile: int = 0, robot: Any = None, tool: str | None = None) -> dict[str, Any]:  # fmt: skip
     """Run the benchmark and return the results (:mod:`control.experiments.bench`: the keys).
 
     Args:
@@ -43,6 +44,11 @@ def run(quick: bool = False, repeat: int | None = None, sim_duration: float | No
         bases: the model variants to time.
         log: called with a line of progress before each part (default: nothing).
         profile: also the top ``profile`` cProfile entries (0: none).
+        robot: another arm instead of the youBot (a name or URDF of
+            :func:`youbot_model.load_robot`, or a RobotWrapper): its one model is timed (under
+            ``models[<its name>]``, the headline keys without prefix) and its ``frantic``;
+            ``bases`` is then not used.
+        tool: the tool frame of ``robot`` (default :func:`youbot_model.tool_frame`'s).
     """
     say = log or (lambda s: None)
     n = repeat or (30 if quick else 5000)
@@ -55,25 +61,36 @@ def run(quick: bool = False, repeat: int | None = None, sim_duration: float | No
         with_mj = True
     except ImportError:
         with_mj = False
+    arm = None
+    if robot is not None and not (isinstance(robot, str) and robot == "youbot"):
+        import youbot_model as ym
+
+        arm = ym.load_robot(robot, tool=tool) if isinstance(robot, (str, Path)) else robot
+        tool = ym.tool_frame(arm, tool)
+        bases = (str(getattr(arm, "robot_name", None) or arm.model.name),)
+        with_mj = with_mj and getattr(arm, "urdf", None) is not None
     info = machine()
     cpu0 = cpu_times()
     results: dict[str, Any] = {"machine": info, "quick": bool(quick), "repeat": n, "repeat_reference": n_ref,
                                "warmup": warmup, "models": {}}  # fmt: skip
     results["timer_overhead_us"] = time_calls(lambda i: None, 2000 if not quick else 50, 10)["median_us"]
+    if arm is not None:
+        results["robot"], results["tool_frame"] = bases[0], tool
     for base in bases:
-        say(f"timing base={base} ...")
-        case = Case(base, with_mj, 64 if quick else 1000)
+        say(f"timing base={base} ..." if arm is None else f"timing {base} ...")
+        case = Case(base, with_mj, 64 if quick else 1000, robot=arm, tool=tool)
         fast = time_fast(case, n, warmup)
         ref, agree = time_reference(case, n_ref, max(2, warmup // 10))
         results["models"][base] = {"nv": case.nv, "fast": fast, "reference": ref, "agreement": agree}
         if profile and base == bases[0]:
             results["profile"] = profile_report(case, profile, min(dur, 2.0))
     sims = {}
+    on = {} if arm is None else {"robot": arm, "tool": tool}
     for plant in ("pinocchio", "mujoco") if with_mj else ("pinocchio",):
         say(f"closed loop frantic, {plant} plant, {dur:g} s ...")
-        sims[plant] = closed_loop(plant, dur)
+        sims[plant] = closed_loop(plant, dur, **on)
     say(f"closed loop frantic, pinocchio plant, subnet torques not recorded, {dur:g} s ...")
-    sims["pinocchio_no_subnets"] = closed_loop("pinocchio", dur, record_subnets=False)
+    sims["pinocchio_no_subnets"] = closed_loop("pinocchio", dur, record_subnets=False, **on)
     results["simulation"] = {"scenario": "frantic", "period_s": PERIOD, "duration_s": dur, **sims}
     results["machine"]["load_average_after"] = load_average()
     results["machine"]["cpu_share_during_run"] = busy_and_steal(cpu0, cpu_times())
@@ -83,7 +100,8 @@ def run(quick: bool = False, repeat: int | None = None, sim_duration: float | No
 
 def _headline(res: dict[str, Any]) -> dict[str, Any]:
     out: dict[str, Any] = {}
-    for base, prefix in (("fixed", ""), ("planar", "mobile_")):
+    pairs = (("fixed", ""), ("planar", "mobile_")) if "robot" not in res else ((res["robot"], ""),)
+    for base, prefix in pairs:
         r = res["models"].get(base)
         if r is None:
             continue
@@ -110,7 +128,7 @@ def _headline(res: dict[str, Any]) -> dict[str, Any]:
     out["sim_realtime_factor"] = sim["pinocchio"]["realtime_factor"]
     out["sim_realtime_factor_mujoco"] = sim["mujoco"]["realtime_factor"] if "mujoco" in sim else None
     out["sim_realtime_factor_no_subnets"] = sim["pinocchio_no_subnets"]["realtime_factor"]
-    f = res["models"].get("fixed", {}).get("fast", {})
+    f = res["models"].get(res.get("robot", "fixed"), {}).get("fast", {})
     if "control_step" in f:
         out["control_step_cpu_us_median"] = f["control_step"]["cpu_median_us"]
         out["control_step_cpu_us_p99"] = f["control_step"]["cpu_p99_us"]
@@ -137,7 +155,8 @@ def report(res: dict[str, Any]) -> str:
     for base, r in res["models"].items():
         f, ref = r["fast"], r["reference"]
         lines.append("")
-        head = f"base={base} ({r['nv']} joints)"
+        head = (f"base={base} ({r['nv']} joints)" if "robot" not in res
+                else f"{base} ({r['nv']} joints, tool {res['tool_frame']})")  # fmt: skip
         lines.append(f"{head:<54}    wall time [us]      CPU [us]  Python code     numpy thesis formulas")
         lines.append(f"{'':<54} median      p99  median   p99  median  ratio  median [us]   ratio")
         for key, label, rkey in QUANTITIES:
@@ -163,7 +182,9 @@ def report(res: dict[str, Any]) -> str:
                      f"torque {a['torque']:.1e}, J̇q̇ {a['kinematics']:.1e} (absolute)")  # fmt: skip
     sim = res["simulation"]
     lines.append("")
-    lines.append(f"closed loop: frantic at {sim['period_s'] * 1e3:g} ms, {sim['duration_s']:g} s simulated")
+    on = f" on {res['robot']}" if "robot" in res else ""
+    lines.append(f"closed loop: frantic{on} at {sim['period_s'] * 1e3:g} ms, {sim['duration_s']:g} s "
+                 "simulated")
     labels = {"pinocchio": "Pinocchio plant", "mujoco": "MuJoCo plant",
               "pinocchio_no_subnets": "Pinocchio plant, record_subnets=False"}  # fmt: skip
     for plant, label in labels.items():

@@ -17,9 +17,12 @@ in internal substeps.  Two engines:
   loss (stiction), active joint limits (the real end stops), contacts disabled.
 
 Common interface (:class:`Plant`): ``reset(q, dq)``, ``step(tau, dt)``, ``q``, ``dq``, ``t``,
-``nv``, ``joint_names``, ``tool_pose()``, ``tool_velocity()``, ``set_external_torque``,
-``set_external_wrench``, ``clear_external``, ``add_payload``, ``remove_payload``,
-``friction_scale``, ``energy()``, ``true_model``.  Make one with :func:`make_plant`.
+``nv``, ``joint_names``, ``tool_frame``, ``tool_pose()``, ``tool_velocity()``,
+``set_external_torque``, ``set_external_wrench``, ``clear_external``, ``add_payload``,
+``remove_payload``, ``friction_scale``, ``energy()``, ``true_model``.  Make one with
+:func:`make_plant`; any Pinocchio model works (``youbot_model.load_robot("ur5")``), its tool frame
+by default :func:`youbot_model.tool_frame`'s (``gripper_tip`` on the youBot, else the model's
+last frame).
 :class:`PinocchioPlant` also has ``tool_poses(q)``: the tool pose at many configurations at once
 (the simulation fills its logs with it after a run instead of querying every period).
 

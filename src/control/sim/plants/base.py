@@ -15,9 +15,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from youbot_model.conventions import ARM_JOINTS, FINGER_JOINTS, TOOL_FRAME, pose
+from youbot_model.conventions import ARM_JOINTS, FINGER_JOINTS, pose
 from youbot_model.description import load_urdf
 from youbot_model.exceptions import OptionError, UnknownNameError
+from youbot_model.robots import tool_frame as resolve_tool_frame
 from youbot_model.validation import as_vector
 
 __all__ = ["MAX_DT", "TORQUE_UNIT", "Plant", "as_bounded_positive", "default_configuration", "robot_model"]
@@ -66,7 +67,9 @@ def as_bounded_positive(x: object, name: str, unit: str, upper: float) -> float:
 
 def robot_model(robot_or_model: object) -> tuple[pin.Model, Path | None]:
     """(model, URDF path or None) of a RobotWrapper, a Model or a URDF path (the finger joints
-    of a URDF are locked, as ``youbot_model.load`` does).
+    of a URDF are locked, as ``youbot_model.load`` does).  A RobotWrapper's URDF is its
+    ``variant.urdf`` (``youbot_model.load``) or its ``urdf`` attribute
+    (``youbot_model.load_robot``).
 
     Raises:
         OptionError: anything else.
@@ -85,7 +88,8 @@ def robot_model(robot_or_model: object) -> tuple[pin.Model, Path | None]:
             f"expected a pinocchio.RobotWrapper, pinocchio.Model or URDF path, got {type(robot_or_model)}"
         )
     variant = getattr(robot_or_model, "variant", None)
-    return model, (Path(variant.urdf) if variant is not None else None)
+    urdf = variant.urdf if variant is not None else getattr(robot_or_model, "urdf", None)
+    return model, (Path(urdf) if isinstance(urdf, (str, Path)) else None)
 
 
 def default_configuration(model: pin.Model) -> np.ndarray:
@@ -112,14 +116,26 @@ class Plant(abc.ABC):
     #: ``"pinocchio"`` or ``"mujoco"``.
     kind: str = ""
 
-    def __init__(self, model: pin.Model, tool_frame: str, friction_scale: float):
+    def __init__(self, model: pin.Model, tool_frame: str | None, friction_scale: float, robot: object = None):
+        """
+        Args:
+            model: the plant's model (copied).
+            tool_frame: the tool frame, or None for the default of
+                :func:`youbot_model.tool_frame` (of ``robot`` when given, else of ``model``).
+            friction_scale: factor on the URDF's damping and friction (>= 0).
+            robot: the RobotWrapper the model came from, if any (its ``tool_frame`` attribute).
+
+        Raises:
+            UnknownNameError: ``tool_frame`` is not a frame of the model (lists the frames).
+        """
+        source = robot if robot is not None and getattr(robot, "model", None) is model else model
+        self._tool_name = resolve_tool_frame(source, tool_frame)
         self._nominal = model.copy()  # the description's numbers, never modified
         self._truth = model.copy()  # + payload, × friction_scale: the true dynamics
         self._qdata = self._truth.createData()  # workspace of the queries (tool pose, energy)
         self.nq, self.nv = model.nq, model.nv
         self._joint_names = tuple(model.names[1:])
-        self._tool_name = str(tool_frame)
-        self._tool_id = model.getFrameId(self._tool_name) if model.existFrame(self._tool_name) else None
+        self._tool_id = model.getFrameId(self._tool_name)
         self._tau_ext = np.zeros(self.nv)
         self._has_tau_ext = False
         self._wrenches: dict[str, tuple[int, np.ndarray]] = {}
@@ -145,6 +161,13 @@ class Plant(abc.ABC):
     def t(self) -> float:
         """Time since the last :meth:`reset` (or construction) [s]: the sum of the ``dt``."""
         return self._t
+
+    @property
+    def tool_frame(self) -> str:
+        """The frame of :meth:`tool_pose`, :meth:`tool_velocity` and the payload's default: the
+        constructor's ``tool_frame``, else :func:`youbot_model.tool_frame`'s default
+        (``gripper_tip`` for the youBot, the model's last frame otherwise)."""
+        return self._tool_name
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -230,18 +253,21 @@ class Plant(abc.ABC):
 
     # ------------------------------------------------------------------ true dynamics
 
-    def add_payload(self, mass: float, frame: str = TOOL_FRAME, com_offset: object = (0.0, 0.0, 0.0)) -> None:
+    def add_payload(self, mass: float, frame: str | None = None,
+                    com_offset: object = (0.0, 0.0, 0.0)) -> None:  # fmt: skip
         """Attach a point mass rigidly at ``frame`` (replacing a previous payload).
 
         Args:
             mass: [kg], > 0 (use :meth:`remove_payload` to remove it).
-            frame: the frame it is attached to (default the tool frame ``gripper_tip``).
+            frame: the frame it is attached to (default :attr:`tool_frame`, ``gripper_tip`` for
+                the youBot).
             com_offset: its position in ``frame`` [m] (frame's own axes).
 
         Raises:
             OptionError: mass not positive; UnknownNameError: unknown frame.
         """
         mass = as_bounded_positive(mass, "mass", "kg", 1e3)
+        frame = self._tool_name if frame is None else frame
         self._frame_id(frame)
         offset = as_vector(com_offset, 3, "com_offset", "m").copy()
         self._payload = (frame, mass, offset)
@@ -291,8 +317,6 @@ class Plant(abc.ABC):
         return model.getFrameId(frame)
 
     def _tool(self) -> int:
-        if self._tool_id is None:
-            raise UnknownNameError("frame", self._tool_name, [f.name for f in self._nominal.frames])
         return self._tool_id
 
     # ------------------------------------------------------------------ engine hooks
@@ -320,7 +344,7 @@ class Plant(abc.ABC):
 
     @abc.abstractmethod
     def tool_pose(self) -> np.ndarray:
-        """Pose of the tool frame (``gripper_tip``) in the world: 4×4 homogeneous [m]."""
+        """Pose of the tool frame (:attr:`tool_frame`) in the world: 4×4 homogeneous [m]."""
 
     @abc.abstractmethod
     def tool_velocity(self) -> np.ndarray:

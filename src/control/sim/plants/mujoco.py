@@ -10,7 +10,6 @@ import numpy as np
 import pinocchio as pin
 
 from control.sim.plants.base import MAX_DT, Plant, as_bounded_positive, default_configuration, robot_model
-from youbot_model.conventions import FINGER_JOINTS, TOOL_FRAME
 from youbot_model.exceptions import DescriptionError, NonFiniteError, OptionError, UnknownNameError
 
 __all__ = ["INTEGRATORS", "MuJoCoPlant"]
@@ -21,12 +20,26 @@ _isfinite = math.isfinite
 INTEGRATORS = ("euler", "implicit", "implicitfast", "rk4")
 
 
+def _drop_meshes(mujoco: Any, spec: Any) -> None:
+    """Remove the mesh geoms and the meshes of a URDF's spec: with contacts off the plant never
+    uses them, the dynamics are the URDF's ``<inertial>`` (as Pinocchio's, which ignores the
+    geometry), and a ``package://`` URI (which MuJoCo cannot resolve) no longer matters."""
+    mesh_type = mujoco.mjtGeom.mjGEOM_MESH
+    for geom in list(spec.geoms):
+        if geom.type == mesh_type or geom.meshname:
+            spec.delete(geom)
+    for mesh in list(spec.meshes):
+        spec.delete(mesh)
+
+
 class MuJoCoPlant(Plant):
     """MuJoCo on the same URDF as the Pinocchio model: an independent engine as the plant.
 
-    * The URDF is loaded directly (``mujoco.MjSpec.from_file``); the finger joints are welded
-      (``spec.delete``) when the Pinocchio model has them locked, and the remaining joints must
-      be the Pinocchio model's, one to one (:class:`DescriptionError` otherwise).  The mass matrix
+    * The URDF is loaded directly (``mujoco.MjSpec.from_file``) without its meshes (contacts
+      are off and the dynamics are the ``<inertial>`` elements); the joints the Pinocchio model
+      has locked (the youBot's fingers, the panda's) are welded at zero (``spec.delete``), and
+      the remaining joints must be the Pinocchio model's, one to one (:class:`DescriptionError`
+      otherwise).  The mass matrix
       and gravity torque are compared with Pinocchio's at construction (relative 1e-6).
     * Contacts are disabled (the links would collide with each other), so is MuJoCo's silent
       reset to ``qpos0`` on a bad acceleration (:meth:`step` raises instead).  Joint limits stay
@@ -63,7 +76,7 @@ class MuJoCoPlant(Plant):
         timestep: float = 5e-4,
         integrator: str = "implicitfast",
         friction_scale: float = 1.0,
-        tool_frame: str = TOOL_FRAME,
+        tool_frame: str | None = None,
         stiff_friction: bool = True,
         noslip_iterations: int = 10,
         urdf: str | Path | None = None,
@@ -76,10 +89,17 @@ class MuJoCoPlant(Plant):
             timestep: longest MuJoCo step [s].
             integrator: ``"implicitfast"`` (default), ``"implicit"``, ``"euler"`` or ``"rk4"``.
             friction_scale: factor on damping and friction loss (0: friction-free).
-            tool_frame: frame of :meth:`tool_pose` and :meth:`tool_velocity`.
+            tool_frame: frame of :meth:`tool_pose` and :meth:`tool_velocity` (:attr:`tool_frame`);
+                default :func:`youbot_model.tool_frame`'s: the RobotWrapper's ``tool_frame``,
+                ``gripper_tip`` for the youBot, else the model's last frame.
             stiff_friction: stiffen the friction-loss constraints (see the class docstring).
             noslip_iterations: iterations of MuJoCo's no-slip pass on the friction loss (0: off).
-            urdf: the URDF to load, overriding the robot's.
+            urdf: the URDF to load, overriding the robot's (default its ``variant.urdf`` or
+                ``urdf``: ``youbot_model.load`` and ``youbot_model.load_robot`` set them).
+
+        Raises:
+            UnknownNameError: ``tool_frame`` is not a frame of the model (lists the frames).
+            OptionError: no URDF; DescriptionError: MuJoCo's reading of it is another robot.
         """
         import mujoco  # optional dependency: only this plant needs it
 
@@ -93,7 +113,7 @@ class MuJoCoPlant(Plant):
             raise DescriptionError(path, "no such URDF file")
         if model.nq != model.nv:
             raise DescriptionError(path, "MuJoCoPlant supports revolute and prismatic joints only")
-        super().__init__(model, tool_frame, friction_scale)
+        super().__init__(model, tool_frame, friction_scale, robot_or_urdf)
         self._urdf = path
         self._max_h = as_bounded_positive(timestep, "timestep", "s", MAX_DT)
         if integrator not in INTEGRATORS:
@@ -103,10 +123,15 @@ class MuJoCoPlant(Plant):
         self._stiff = bool(stiff_friction)
 
         spec = mujoco.MjSpec.from_file(str(path))
-        for name in FINGER_JOINTS:
-            joint = spec.joint(name)
-            if joint is not None and not model.existJointName(name):
-                spec.delete(joint)  # welds the finger (closed, q = 0) like Pinocchio's locking
+        _drop_meshes(mujoco, spec)
+        welded = set()
+        for joint in list(spec.joints):
+            if not model.existJointName(joint.name):
+                welded.add(joint.name)
+                spec.delete(joint)  # welds it (q = 0: the youBot's fingers closed) like Pinocchio's locking
+        for eq in list(spec.equalities):  # a mimic joint's coupling to a welded joint goes with it
+            if {eq.name1, eq.name2} & welded:
+                spec.delete(eq)
         try:
             m = spec.compile()
         except Exception as exc:  # mujoco raises ValueError with the compiler's message

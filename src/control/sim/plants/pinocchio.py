@@ -11,7 +11,6 @@ from control.core import fastpath
 from control.sim.plants.base import MAX_DT, Plant, as_bounded_positive, default_configuration, robot_model
 from control.sim.plants.friction import FRICTION_LAWS, STRIBECK_STATIC_RATIO, STRIBECK_VELOCITY, FrictionLaw
 from youbot_model import dynamics
-from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError, UnknownNameError
 from youbot_model.validation import as_vector
 
@@ -100,7 +99,7 @@ class PinocchioPlant(Plant):
         coulomb_width: float = 1e-3,
         max_substep: float = 1e-3,
         friction_scale: float = 1.0,
-        tool_frame: str = TOOL_FRAME,
+        tool_frame: str | None = None,
         max_newton: int = 8,
         fast: bool = True,
         friction: str = "coulomb",
@@ -116,7 +115,9 @@ class PinocchioPlant(Plant):
             coulomb_width: ``w`` of ``tanh(q̇/w)`` [rad/s or m/s], > 0.
             max_substep: longest substep [s] when ``substeps`` is None.
             friction_scale: factor on ``d`` and ``f`` (0: friction-free).
-            tool_frame: frame of :meth:`tool_pose` and :meth:`tool_velocity`.
+            tool_frame: frame of :meth:`tool_pose` and :meth:`tool_velocity` (:attr:`tool_frame`);
+                default :func:`youbot_model.tool_frame`'s: the RobotWrapper's ``tool_frame``,
+                ``gripper_tip`` for the youBot, else the model's last frame.
             max_newton: cap on the Newton iterations of a substep at the kink of ``tanh``.
             fast: integrate in the compiled kernel (:mod:`control.core.fastpath`) when it is
                 available, ``q ∈ ℝⁿ`` and no external wrench is applied (the same arithmetic);
@@ -127,9 +128,13 @@ class PinocchioPlant(Plant):
                 (:data:`~control.sim.plants.friction.STRIBECK_STATIC_RATIO`).
             static_ratio: F_s / F_c of the Stribeck law (≥ 1).
             stribeck_velocity: v_s [rad/s or m/s] of the Stribeck law.
+
+        Raises:
+            UnknownNameError: ``tool_frame`` is not a frame of the model (lists the frames).
+            OptionError: an option out of its range.
         """
         model, _ = robot_model(robot_or_model)
-        super().__init__(model, tool_frame, friction_scale)
+        super().__init__(model, tool_frame, friction_scale, robot_or_model)
         if substeps is not None and (not isinstance(substeps, int) or isinstance(substeps, bool)
                                      or not 1 <= substeps <= 10000):  # fmt: skip
             raise OptionError(f"substeps: expected an integer in 1..10000 or None, got {substeps!r}")
