@@ -7,7 +7,9 @@ FILE`` writes every number.  ``--quick`` proves that it runs (a few calls; not a
 ``--against DIR`` compares with another checkout side by side: both benchmarks, interleaved
 ``--rounds`` times in one run (:mod:`control.experiments.bench.compare`), and the ratio of every
 median.  ``--robot NAME|URDF`` (and ``--tool FRAME``) times another arm instead: its control-step
-table and its ``frantic``.  Exit status 0, 2 for a user error.
+table and its ``frantic``.  ``--scaling`` times the control step across arms of 5, 6, 7, 8 and
+10 joints against its floor, the bare Pinocchio calls (:mod:`control.experiments.bench.scaling`),
+and prints joints → medians, the ratio and the fitted growth.  Exit status 0, 2 for a user error.
 """
 
 from __future__ import annotations
@@ -51,6 +53,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="compare with the checkout at DIR (its tools/bench.py, its src/), interleaved")
     p.add_argument("--rounds", type=positive_int, default=3,
                    help="with --against: benchmarks of each side (default 3)")
+    p.add_argument("--scaling", action="store_true",
+                   help="the control step across arms (5, 6, 7, 8, 10 joints) against the bare Pinocchio "
+                        "calls it cannot avoid (FK, frame Jacobian, joint torque regressor), with a fitted "
+                        "growth; --quick, --repeat and --json apply")
 
 
 def _forwarded(args: argparse.Namespace) -> list[str]:
@@ -81,10 +87,31 @@ def _side_by_side(args: argparse.Namespace) -> int:
     return 0
 
 
+def _scaling(args: argparse.Namespace) -> int:
+    from control.experiments.bench.scaling import run_scaling, scaling_report
+
+    given = [opt for opt, on in (("--robot", args.robot), ("--tool", args.tool), ("--base", args.base),
+                                 ("--against", args.against), ("--profile", args.profile),
+                                 ("--sim-duration", args.sim_duration is not None)) if on]  # fmt: skip
+    if given:
+        raise OptionError(f"{', '.join(given)}: not with --scaling (its models are fixed: 5, 6, 7, 8 and 10 "
+                          "joints)")  # fmt: skip
+    if args.json:
+        Path(args.json).parent.resolve(strict=True)  # a bad folder fails now, not after the run
+    res = run_scaling(quick=args.quick, repeat=args.repeat,
+                      log=lambda s: print(s, file=sys.stderr, flush=True))  # fmt: skip
+    print(scaling_report(res))
+    if args.json:
+        Path(args.json).write_text(json.dumps(jsonable(res), indent=1) + "\n")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the benchmark (or the side-by-side comparison), print the report, write ``--json``; 0."""
     from control.experiments import bench
 
+    if args.scaling:
+        return _scaling(args)
     arm = args.robot if args.robot and args.robot != "youbot" else None
     if arm is not None and (args.base or args.against):
         raise OptionError("--base and --against time the youBot; they do not apply with --robot")

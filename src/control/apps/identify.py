@@ -22,6 +22,13 @@ when it is known), the physical-consistency test, writes the identified robot as
 (default ``identified.yaml`` beside LOG) and runs the model checks of ``youbot validate``
 (:func:`youbot_model.validate.validate_model`) on ``youbot_model.load("fixed", params=PARAMS)``.
 
+``--robot NAME|URDF`` (and ``--tool FRAME``) identifies another arm
+(:func:`youbot_model.load_robot`): its bodies, every one whole (no known gripper share), its
+joints picked by name from a CSV or a bag; the parameter-file write-back is the youBot's, so
+``--out`` is refused (exit 2) and no parameter file is written: the identified model is checked
+in memory (:meth:`~youbot_model.identify.IdentificationResult.physical_model`) and ``--json``
+holds its parameters.
+
 ``--synthesize DIR`` first writes the acceptance experiment's data
 (:func:`control.experiments.identification.synthesize`): a true robot whose inertial parameters
 and friction differ from nominal by up to ``--perturb`` (default 50 %), driven along the
@@ -42,10 +49,11 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 import youbot_model as ym
 from control.apps.parser import non_negative_float, non_negative_int, positive_float, positive_int
-from control.apps.play import add_recording_arguments, warn
+from control.apps.play import add_recording_arguments, add_robot_arguments, robot_option, warn
 from control.apps.validate import check_table
 from control.experiments.identification import synthesize
 from control.sim.logs import jsonable
@@ -87,6 +95,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "noise floor when LOG2 does not record it")  # fmt: skip
     p.add_argument("--states", type=positive_int, default=50,
                    help="random states of the model checks (default 50)")
+    add_robot_arguments(p, "to identify (every body whole; no parameter file: --out is the youBot's)")
     add_recording_arguments(p)
     g = p.add_argument_group("synthetic data (the acceptance experiment)")
     g.add_argument("--synthesize", metavar="DIR", help="write DIR/train.npz and DIR/holdout.npz, then "
@@ -101,6 +110,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="length of each run [s] (default 30)")
 
 
+def _other_arm(args: argparse.Namespace) -> pin.RobotWrapper | None:
+    """The arm of ``--robot`` (None: the youBot), its youBot-only options refused."""
+    arm = robot_option(args)
+    if arm is None:
+        return None
+    if args.out:
+        raise ym.OptionError("--out writes a youBot parameter file; with --robot no parameter file is "
+                             "written (--json FILE holds the identified parameters)")  # fmt: skip
+    if args.base_params != "kuka" or args.synthesize:
+        raise ym.OptionError("--base-params and --synthesize are the youBot's; they do not apply with "
+                             "--robot")  # fmt: skip
+    return arm
+
+
 def _noise_floor(ev: idf.Evaluation, given: list[float] | None, n: int) -> np.ndarray | None:
     """The noise floor per joint [N*m]: the held-out log's own, else ``--noise-std``, else None."""
     if ev.noise_std is not None:
@@ -110,6 +133,11 @@ def _noise_floor(ev: idf.Evaluation, given: list[float] | None, n: int) -> np.nd
     if len(given) not in (1, n):
         raise ym.OptionError(f"--noise-std: expected 1 or {n} values [N*m], got {len(given)}")
     return np.broadcast_to(np.asarray(given, dtype=float), (n,)).copy()
+
+
+def _name_width(res: idf.IdentificationResult) -> int:
+    """The width of the joint-name column: 12 (the youBot's), or the longest name of another arm."""
+    return max(12, *(len(n) for n in list(res.model.names)[1:]))
 
 
 def report(res: idf.IdentificationResult, truth: tuple[np.ndarray, np.ndarray] | None) -> str:
@@ -139,10 +167,11 @@ def report(res: idf.IdentificationResult, truth: tuple[np.ndarray, np.ndarray] |
         out.append(row)
     n = res.n
     out.append("\nfriction (thesis eq. 41): d [N*m*s/rad], f [N*m]")
-    head = f"  {'joint':<12} {'d WLS':>9} {'se':>8} {'d phys':>9} {'f WLS':>9} {'se':>8} {'f phys':>9}"
+    w = _name_width(res)
+    head = f"  {'joint':<{w}} {'d WLS':>9} {'se':>8} {'d phys':>9} {'f WLS':>9} {'se':>8} {'f phys':>9}"
     out.append(head + ("" if truth is None else f" {'d true':>9} {'f true':>9}"))
     for j, name in enumerate(res.model.names[1:]):
-        row = f"  {name:<12}"
+        row = f"  {name:<{w}}"
         for k in (j, n + j):
             row += f" {res.friction[k]:>9.4f} {res.friction_stderr[k]:>8.2g} {res.physical_friction[k]:>9.4f}"
         if truth is not None:
@@ -165,14 +194,15 @@ def rms_table(res: idf.IdentificationResult, holdout: dict[str, idf.Evaluation] 
     floor ``floor`` [N*m] when known."""
     tr = res.training
     out = ["\nper-joint torque RMS [N*m]"]
-    head = f"  {'joint':<12} {'fit sigma':>9} {'train RMS':>9}"
+    w = _name_width(res)
+    head = f"  {'joint':<{w}} {'fit sigma':>9} {'train RMS':>9}"
     if holdout:
         head += f" {'held-out base':>13} {'held-out phys':>13}"
     if floor is not None:
         head += f" {'noise floor':>11} {'base/floor':>10} {'phys/floor':>10}"
     out.append(head)
     for j, name in enumerate(res.model.names[1:]):
-        row = f"  {name:<12} {res.sigma[j]:>9.4g} {tr.rms[j]:>9.4g}"
+        row = f"  {name:<{w}} {res.sigma[j]:>9.4g} {tr.rms[j]:>9.4g}"
         if holdout:
             row += f" {holdout['base'].rms[j]:>13.4g} {holdout['physical'].rms[j]:>13.4g}"
         if floor is not None:
@@ -190,6 +220,7 @@ def run(args: argparse.Namespace) -> int:
     """Identify LOG (or the synthetic data), write the parameter file, check the model; 0 when the
     model checks pass, else 1."""
     log, holdout = args.log, args.holdout
+    arm = _other_arm(args)
     if args.synthesize:
         if log is not None:
             raise ym.OptionError("give either LOG or --synthesize DIR, not both")
@@ -200,14 +231,15 @@ def run(args: argparse.Namespace) -> int:
         log, holdout = str(written[0].path), holdout or str(written[1].path)
     elif log is None:
         raise ym.OptionError("missing LOG (or --synthesize DIR)")
-    model = ym.load("fixed", params=args.base_params).model
-    read = {"topic": args.topic, "convention": args.convention, "model": model, "force": args.force}
+    model = ym.load("fixed", params=args.base_params).model if arm is None else arm.model
+    read = {"topic": args.topic, "convention": args.convention, "model": model, "force": args.force,
+            "joint_names": None if arm is None else tuple(list(model.names)[1:])}  # fmt: skip
     rec = idf.load_recording(log, **read)
     warn(f"youbot {NAME}", rec.notes)
+    whole = args.whole_bodies or arm is not None
     res = idf.identify(rec, model, cutoff=args.cutoff or None, order=args.order, trim=args.trim,
                        decimate=args.decimate, coulomb_width=args.coulomb_width, prior=args.prior,
-                       gripper=None if args.whole_bodies else args.base_params,
-                       physical=args.physical)  # fmt: skip
+                       gripper=None if whole else args.base_params, physical=args.physical)  # fmt: skip
     print(report(res, idf.stored_truth(log)))
     evals = None
     floor = None
@@ -219,18 +251,25 @@ def run(args: argparse.Namespace) -> int:
         print(f"\nheld-out log {holdout}: {evals['physical'].t.size} samples")
     print(rms_table(res, evals, floor))
 
-    out = Path(args.out) if args.out else Path(log).resolve().parent / "identified.yaml"
-    idf.write_params(res, out, args.base_params)
-    robot = ym.load("fixed", params=out)
-    print(f"\nwrote {out}; youbot_model.load('fixed', params='{out}') is the identified robot")
-    checks = validate_model(robot.model, ym.TOOL_FRAME, n_states=args.states)
+    out: Path | None = None
+    if arm is None:
+        path = Path(args.out) if args.out else Path(log).resolve().parent / "identified.yaml"
+        idf.write_params(res, path, args.base_params)
+        out, identified, tool = path, ym.load("fixed", params=path).model, ym.TOOL_FRAME
+        print(f"\nwrote {out}; youbot_model.load('fixed', params='{out}') is the identified robot")
+    else:
+        identified, tool = res.physical_model(), arm.tool_frame
+        print(f"\nthe identified {arm.robot_name} (physical parameters; no parameter file for another arm: "
+              f"--json holds them)")  # fmt: skip
+    checks = validate_model(identified, tool, n_states=args.states)
     ok = all(c.passed for c in checks)
     print(f"model checks of tools/validate_model.py on it ({args.states} random states):")
     print(check_table(checks))
     print("all checks passed" if ok else "SOME CHECKS FAILED")
     if args.json:
         doc = {"identification": res.to_dict(), "training_rms_Nm": res.training.rms.tolist(),
-               "params_file": str(out),
+               "params_file": None if out is None else str(out),
+               "robot": "youbot" if arm is None else arm.robot_name, "joint_names": list(model.names)[1:],
                "validation": {"passed": ok, "checks": [{**c._asdict(), "passed": c.passed} for c in checks]}}
         if evals is not None:
             noise = None if floor is None else floor.tolist()

@@ -9,8 +9,12 @@ LOG is a ``log.npz`` (or its folder) or a recording: a CSV, a ``rostopic echo -p
 ``.bag`` or a ROS 2 bag directory of ``sensor_msgs/JointState`` (``--topic``), or a ``.npz``
 with just ``t`` and ``q``; a recording's tool path comes from forward kinematics, and its sample
 times and joint limits are checked (exit 2 and one line; ``--force``: a warning, and go on).
-:func:`add_recording_arguments` and :func:`warn` are the recording options and warnings that
-``youbot identify`` and ``youbot plot`` share.
+``--robot NAME|URDF`` (and ``--tool FRAME``) is the model to draw and to compute the forward
+kinematics with instead of the youBot variant the log implies (a log of another arm written by
+``youbot simulate --robot`` names its robot, which is used by default); an arm other than the
+youBot is drawn as cylinders along its links (:func:`control.sim.logs.link_geometry`).
+:func:`add_recording_arguments`, :func:`add_robot_arguments`, :func:`robot_option` and
+:func:`warn` are the options and warnings that ``youbot identify`` and ``youbot plot`` share.
 """
 
 from __future__ import annotations
@@ -19,10 +23,16 @@ import argparse
 import sys
 from collections.abc import Iterable
 
-from control.apps.parser import port, positive_float, positive_int
-from youbot_model.identify.checks import CONVENTIONS, LIMIT_TOLERANCE
+import pinocchio as pin
 
-__all__ = ["HELP", "LOG_FORMATS", "NAME", "add_arguments", "add_recording_arguments", "run", "warn"]
+import youbot_model as ym
+from control.apps.parser import port, positive_float, positive_int
+from youbot_model.exceptions import OptionError
+from youbot_model.identify.checks import CONVENTIONS, LIMIT_TOLERANCE
+from youbot_model.robots import YOUBOT
+
+__all__ = ["HELP", "LOG_FORMATS", "NAME", "add_arguments", "add_recording_arguments", "add_robot_arguments",
+           "robot_option", "run", "warn"]  # fmt: skip
 
 NAME = "play"
 HELP = "replay a simulation log or a recording in meshcat (live server or --html file)"
@@ -44,6 +54,31 @@ def add_recording_arguments(p: argparse.ArgumentParser) -> None:
                         "with a warning")  # fmt: skip
 
 
+def add_robot_arguments(p: argparse.ArgumentParser, what: str) -> None:
+    """``--robot NAME|URDF`` and ``--tool FRAME``: the model ``what`` (e.g. "to draw") instead of
+    the youBot variant the log implies."""
+    p.add_argument("--robot", metavar="NAME|URDF",
+                   help=f"the model {what} instead of the youBot variant the log implies: an "
+                        "example-robot-data name (ur5, panda, xarm7, ...) or a URDF path")  # fmt: skip
+    p.add_argument("--tool", metavar="FRAME",
+                   help="the tool frame of --robot (default: the model's last frame)")
+
+
+def robot_option(args: argparse.Namespace) -> pin.RobotWrapper | None:
+    """The robot of ``--robot``/``--tool`` (:func:`youbot_model.load_robot`), or None for the
+    youBot variant the log implies (no ``--robot``, or ``--robot youbot``).
+
+    Raises:
+        OptionError: ``--tool`` without another robot.
+        UnknownNameError, DescriptionError: an unknown robot name or tool frame, a bad URDF.
+    """
+    if not args.robot or args.robot == YOUBOT:
+        if args.tool is not None:
+            raise OptionError("--tool names the tool frame of --robot (another arm than the youBot)")
+        return None
+    return ym.load_robot(args.robot, tool=args.tool)
+
+
 def warn(prog: str, notes: Iterable[str]) -> None:
     """Print each warning as one line ``PROG: warning: TEXT`` on stderr."""
     for note in notes:
@@ -61,6 +96,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--repeat", type=positive_int, default=1, help="play the animation N times (default 1)")
     p.add_argument("--port", type=port, help="web port of the new server (default: first free from 7000)")
     p.add_argument("--zmq-url", help="draw into a running meshcat server instead, e.g. tcp://127.0.0.1:6000")
+    add_robot_arguments(p, "to draw and to compute the tool path of a recording with")
     add_recording_arguments(p)
 
 
@@ -69,7 +105,8 @@ def run(args: argparse.Namespace) -> int:
     from control.sim.logs import load_log
     from control.viz import playback
 
-    log = load_log(args.log, topic=args.topic, convention=args.convention, check=True, force=args.force)
+    log = load_log(args.log, topic=args.topic, convention=args.convention, check=True, force=args.force,
+                   robot=robot_option(args))  # fmt: skip
     warn(f"youbot {NAME}", log.notes)
     opts = {"speed": args.speed, "start": args.start, "stop": args.stop, "fps": args.fps,
             "repetitions": args.repeat}  # fmt: skip

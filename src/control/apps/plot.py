@@ -1,14 +1,16 @@
 """``youbot plot``: the thesis-style figures of a simulation log or a recording (PNG, SVG or PDF).
 
 LOG is what ``youbot play`` reads (a recording is read and checked the same way; it has no
-reference, so only the figures of its fields are drawn).
+reference, so only the figures of its fields are drawn).  ``--robot NAME|URDF`` (and ``--tool
+FRAME``) is the model of the log instead of the youBot variant it implies: the forward
+kinematics of a recording's tool path, the true parameters the weights are compared with.
 """
 
 from __future__ import annotations
 
 import argparse
 
-from control.apps.play import LOG_FORMATS, add_recording_arguments, warn
+from control.apps.play import LOG_FORMATS, add_recording_arguments, add_robot_arguments, robot_option, warn
 from control.viz.plots import FIGURES, FORMATS
 
 __all__ = ["HELP", "NAME", "add_arguments", "run"]
@@ -24,6 +26,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--format", action="append", choices=FORMATS, help="png (default), svg or pdf; repeatable")
     p.add_argument("--figure", action="append", choices=FIGURES, metavar="NAME",
                    help=f"only this figure (repeatable): {', '.join(FIGURES)}")  # fmt: skip
+    add_robot_arguments(p, "to compute the tool path of a recording and the true parameters with")
     add_recording_arguments(p)
 
 
@@ -32,7 +35,8 @@ def run(args: argparse.Namespace) -> int:
     from control.sim.logs import load_log
     from control.viz.plots import plot_log
 
-    log = load_log(args.log, topic=args.topic, convention=args.convention, check=True, force=args.force)
+    log = load_log(args.log, topic=args.topic, convention=args.convention, check=True, force=args.force,
+                   robot=robot_option(args))  # fmt: skip
     warn(f"youbot {NAME}", log.notes)
     files = plot_log(log, args.out, formats=args.format or ["png"], figures=args.figure or FIGURES)
     for f in files:

@@ -362,13 +362,13 @@ class AdaptiveController(TorqueController):
         ``fastpath.ROW_*``: e, ė, r, τ, demand, saturated, then the per-part torques)."""
         return self._kernel_shape
 
-    def record_kernel_step(self, flags: int, out: np.ndarray) -> np.ndarray:
+    def record_kernel_step(self, flags: int, out: np.ndarray, dt: float | None = None) -> np.ndarray:
         """Book a step of the compiled kernel (run by :meth:`torque`, or by the caller on
-        :attr:`kernel`) that succeeded: :attr:`info` and :meth:`last_subnet_torques` are then
-        read from ``out`` (:attr:`kernel_output_shape`); ``flags``: the kernel's returned flags
-        (``fastpath.A_SATURATED``).  Returns the torque [N·m] (a row of ``out``)."""
-        self._any_saturated = bool(flags & fastpath.A_SATURATED)
-        self._rows = out
+        :attr:`kernel`) that succeeded: :attr:`info` and :meth:`last_subnet_torques` are then read from
+        ``out`` (:attr:`kernel_output_shape`); ``flags``: the kernel's flags (``fastpath.A_SATURATED``);
+        ``dt``: its period [s] for :attr:`saturation` (None: not counted).  Returns ``out``'s torque row."""
+        self._rows, self._any_saturated = out, bool(flags & fastpath.A_SATURATED)
+        self.saturation.update(dt, out[fastpath.ROW_SATURATED].tolist() if self._any_saturated else None)
         return out[fastpath.ROW_TAU]
 
     @property
@@ -494,7 +494,7 @@ class AdaptiveController(TorqueController):
         if not _isfinite(sum(demand.tolist())):
             self._finite_or_raise(demand, (q, "q"), (dq, "dq"), (q_d, "q_d"), (dq_d, "dq_d"),
                                   (ddq_d, "ddq_d"))  # fmt: skip
-        tau, sat = self._saturate(demand)
+        tau, sat = self._saturate(demand, dt)
         # the subnet torques with the weights that made tau (before the update)
         subnets = None if parts is None else self._subnet_torques(parts, tau_f, tau_fb)
         if subnets is not None and tau_nn is not None:
@@ -518,7 +518,7 @@ class AdaptiveController(TorqueController):
             q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)  # raises for inputs
             self._finite_or_raise(np.full(self.nv, np.nan), (q, "q"), (dq, "dq"), (q_d, "q_d"),
                                   (dq_d, "dq_d"), (ddq_d, "ddq_d"))  # fmt: skip
-        return self.record_kernel_step(flags, out)
+        return self.record_kernel_step(flags, out, dt)
 
     @property
     def info(self) -> StepInfo | None:

@@ -48,7 +48,7 @@ class GravityCompensation(TorqueController):
         if self.friction:
             demand += self.model.damping * dq + self.model.friction * np.tanh(dq / self.coulomb_width)
         self._finite_or_raise(demand, (q, "q"), (dq, "dq"))
-        tau, sat = self._saturate(demand)
+        tau, sat = self._saturate(demand, dt)
         zero = np.zeros(self.nv)
         self.info = StepInfo(q_d - q, dq_d - dq, zero, tau, demand, sat,
                              {"gravity": g, "friction": demand - g})  # fmt: skip
@@ -79,7 +79,7 @@ class PDGravity(TorqueController):
         fb = M @ (w * w * e + 2 * z * w * de)
         demand = fb + g
         self._finite_or_raise(demand, (q, "q"), (dq, "dq"), (q_d, "q_d"), (dq_d, "dq_d"))
-        tau, sat = self._saturate(demand)
+        tau, sat = self._saturate(demand, dt)
         self.info = StepInfo(e, de, de + w * e, tau, demand, sat, {"gravity": g, "feedback": fb})
         return tau
 
@@ -113,6 +113,6 @@ class ComputedTorque(TorqueController):
             demand += self.model.damping * dq_d + self.model.friction * np.tanh(dq_d / self.coulomb_width)
         self._finite_or_raise(demand, (q, "q"), (dq, "dq"), (q_d, "q_d"), (dq_d, "dq_d"),
                               (ddq_d, "ddq_d"))  # fmt: skip
-        tau, sat = self._saturate(demand)
+        tau, sat = self._saturate(demand, dt)
         self.info = StepInfo(e, de, de + w * e, tau, demand, sat, None)
         return tau

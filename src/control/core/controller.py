@@ -10,6 +10,12 @@ trajectory sample ``q_d`` [rad], ``dq_d`` [rad/s], ``ddq_d`` [rad/s²] and the t
 the previous call (the control period).  It returns the joint torques [N·m] (N for prismatic
 joints), always finite and within the model's effort limits.  Bad input raises a
 :class:`~youbot_model.exceptions.YoubotError` and never returns a torque.
+
+Saturation that persists does not pass silently: each controller's ``saturation``
+(:class:`~control.core.saturation.SaturationMonitor`) counts, per joint, the consecutive calls at
+the effort limit and reports an episode of :data:`~control.core.saturation.SATURATION_THRESHOLD`
+(50 ms) or longer once, with a :class:`~control.core.saturation.SaturationWarning` and a record
+of the logger ``"youbot.saturation"`` (:mod:`control.core.saturation`).
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from control.core.saturation import SaturationMonitor, joint_names
 from youbot_model.exceptions import NonFiniteError, OptionError
 from youbot_model.models import as_model
 from youbot_model.validation import as_float_vector, as_vector
@@ -66,6 +73,11 @@ class TorqueController:
         model: Pinocchio model of the robot (``nq == nv``: fixed or yaw/planar base).
         effort_limit: per-joint torque limits [N·m]; default ``model.effortLimit``.
         saturate: clip the torque at the limits (True, the safe default) or return the demand.
+
+    Attributes:
+        saturation: the :class:`~control.core.saturation.SaturationMonitor` of the calls
+            (episodes of a joint at its limit; ``ctrl.saturation.threshold`` [s] sets the shortest
+            one reported, :data:`~control.core.saturation.SATURATION_THRESHOLD` by default).
     """
 
     def __init__(self, model: object, effort_limit: object = None, saturate: bool = True):
@@ -86,6 +98,7 @@ class TorqueController:
         self.info: StepInfo | None = None
         self._shape = (self.nv,)
         self._any_saturated = False  # set by _saturate
+        self.saturation = SaturationMonitor(joint_names(m), self.effort_limit)
 
     # ------------------------------------------------------------------ checks
     def _inputs(self, q, dq, q_d, dq_d, ddq_d, dt) -> tuple[np.ndarray, ...]:
@@ -135,22 +148,28 @@ class TorqueController:
         raise NonFiniteError(f"the torque demand is not finite ({np.array2string(tau)}) for finite "
                              "inputs: the controller's model or weights are corrupt")  # fmt: skip
 
-    def _saturate(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _saturate(self, tau: np.ndarray, dt: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(the torque clipped at the limits, which joints exceeded them); ``tau`` itself when
-        none did (tested on Python floats: one pass, no numpy call in that common case)."""
+        none did (tested on Python floats: one pass, no numpy call in that common case).  With
+        the call's period ``dt`` [s] the call is booked in :attr:`saturation` (a subclass that
+        passes none books nothing)."""
         if not any(map(_gt, map(abs, tau.tolist()), self.effort_limit.tolist())):
             self._any_saturated = False
+            self.saturation.update(dt)
             return tau, np.zeros(self.nv, dtype=bool)
         self._any_saturated = True
         lim = self.effort_limit
         sat = np.abs(tau) > lim
+        self.saturation.update(dt, sat.tolist())
         if self.saturate:  # np.clip(tau, -lim, lim) without its Python-level wrapper
             return np.minimum(np.maximum(tau, -lim), lim), sat
         return tau, sat
 
     def reset(self) -> None:
-        """Forget the last step (adaptive controllers also restore their initial weights)."""
+        """Forget the last step and the saturation episodes (:attr:`saturation` restarts at 0 s;
+        adaptive controllers also restore their initial weights)."""
         self.info = None
+        self.saturation.restart()
 
     def torque(self, q, dq, q_d, dq_d, ddq_d, dt) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError

@@ -82,7 +82,7 @@ class CartesianLoop:
                 info = self._info.tolist()
                 unreachable = g.record_compiled_update(info, p_d.tolist())
                 self._raw, self._result = (gfl, X, e_x, info, unreachable), None
-                return c.record_kernel_step(cfl, out)
+                return c.record_kernel_step(cfl, out, dt)
         # the Python composition: also names the culprit of a non-finite input or sample
         res = g.update(q, dq, sample)
         self._raw, self._result = None, res

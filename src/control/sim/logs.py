@@ -27,6 +27,13 @@ The model variant is the log's ``base``/``params`` when present; otherwise ``bas
 the joint names (``base_x`` → ``"planar"``, ``base_yaw`` → ``"yaw"``, else ``"fixed"``) or, with
 no names either, from the number of joints (5, 6, 8), and ``params`` is ``"kuka"``.
 
+Another arm: ``load_log(..., robot=)`` (a name or URDF of :func:`youbot_model.load_robot`, or a
+RobotWrapper) is the model the log is drawn and its forward kinematics computed with, instead of
+the youBot variant; a log written by :func:`control.experiments.scenarios.run_scenario` on another
+arm records its ``robot`` name, which is used when it is one of :func:`youbot_model.robot_names`.
+An arm other than the youBot is drawn with :func:`link_geometry` (a cylinder along every link, from
+the joint placements; no meshes).
+
 Every problem is a :class:`youbot_model.exceptions.LogError` naming the file and the field.
 """
 
@@ -40,13 +47,16 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import coal
 import numpy as np
 import pinocchio as pin
 
 import youbot_model as ym
-from youbot_model.exceptions import LogError
+from youbot_model.exceptions import LogError, OptionError
+from youbot_model.models import as_model
+from youbot_model.robots import YOUBOT
 
-__all__ = ["FIELD_INFO", "Log", "jsonable", "load_log"]
+__all__ = ["FIELD_INFO", "LINK_COLOR", "Log", "jsonable", "link_geometry", "load_log"]
 
 #: What each field holds (for error messages): description, unit, shape.
 FIELD_INFO: dict[str, str] = {
@@ -118,8 +128,9 @@ class Log:
     """
 
     def __init__(self, arrays: dict[str, np.ndarray], path: Path | None, metrics: dict[str, Any],
-                 notes: tuple[str, ...] = ()):  # fmt: skip
+                 notes: tuple[str, ...] = (), robot: pin.RobotWrapper | None = None):  # fmt: skip
         self.path = path
+        self._given = robot
         self.metrics = dict(metrics)
         self.notes = tuple(notes)
         recording = not any(k in arrays for k in _SIMULATED)
@@ -140,6 +151,9 @@ class Log:
         self.joint_names = self._joint_names()
         self.base, self.params = self._variant()
         self._robot: pin.RobotWrapper | None = None
+        if robot is not None:
+            self._robot = _drawable(robot)
+            self.configurations(self._robot.model, self.arrays["q"][:1])  # the joints, by name
 
     # ---------------------------------------------------------------- access
     def __contains__(self, key: str) -> bool:
@@ -194,10 +208,30 @@ class Log:
 
     # ---------------------------------------------------------------- model
     def robot(self) -> pin.RobotWrapper:
-        """The youBot variant of this log, with its visual geometry (cached)."""
+        """The model of this log with its visual geometry (cached): the robot given to
+        :func:`load_log`, else the robot the log records (``robot``, when it is a name of
+        :func:`youbot_model.robot_names`; tool frame ``tool_frame`` of its metrics), else the
+        youBot variant (``base``, ``params``).  An arm other than the youBot carries
+        :func:`link_geometry` as its visual model."""
         if self._robot is None:
-            self._robot = ym.load(self.base, self.params)
+            name = self._meta("robot")
+            if name is not None and name != YOUBOT and name in ym.robot_names():
+                tool = self._meta("tool_frame")
+                robot = ym.load_robot(name)
+                self._robot = _drawable(ym.load_robot(name, tool=tool) if tool is not None and
+                                        robot.model.existFrame(tool) else robot)  # fmt: skip
+            else:
+                self._robot = ym.load(self.base, self.params)
         return self._robot
+
+    @property
+    def model_label(self) -> str:
+        """The model's name for messages: ``'ur5' robot`` for another arm, ``'fixed' model`` for
+        the youBot."""
+        robot = self._robot
+        if robot is not None and getattr(robot, "variant", None) is None:
+            return f"{getattr(robot, 'robot_name', None) or robot.model.name!r} robot"
+        return f"{self.base!r} model"
 
     def configurations(self, model: pin.Model, q: np.ndarray | None = None) -> np.ndarray:
         """The logged joint positions as full configurations of ``model`` (rows, model.nq) [rad]:
@@ -206,8 +240,10 @@ class Log:
         out = np.tile(pin.neutral(model), (q.shape[0], 1))
         for col, name in enumerate(self.joint_names):
             if not model.existJointName(name):
-                self._fail("joint_names", f"joint {name!r} is not in the {self.base!r} model "
-                                          f"(joints: {', '.join(list(model.names)[1:])})")  # fmt: skip
+                recorded = self._meta("robot")
+                hint = f"; the log is of the robot {recorded!r}: give its model (--robot)" if recorded else ""
+                self._fail("joint_names", f"joint {name!r} is not in the {self.model_label} "
+                                          f"(joints: {', '.join(list(model.names)[1:])}){hint}")  # fmt: skip
             j = model.joints[model.getJointId(name)]
             if j.nq != 1:
                 self._fail("joint_names", f"joint {name!r} has {j.nq} coordinates; expected 1")
@@ -263,6 +299,12 @@ class Log:
 
     def _joint_names(self) -> tuple[str, ...]:
         stored = self.arrays.get("joint_names")
+        if stored is None and self._given is not None:
+            names = tuple(list(self._given.model.names)[1:])
+            if len(names) != self.nv:
+                self._fail("joint_names", f"missing, and the robot has {len(names)} joints, the log "
+                                          f"{self.nv}")  # fmt: skip
+            return names
         if stored is None:
             base = self._meta("base")
             if base is None and self.nv not in _BASE_BY_NV:
@@ -295,8 +337,97 @@ class Log:
         return base, self._meta("params") or "kuka"
 
 
+# ------------------------------------------------------------------ drawing another arm
+
+#: Colours (r, g, b, alpha in [0, 1]) of :func:`link_geometry`: the links, the joints.
+LINK_COLOR = (0.95, 0.55, 0.15, 1.0)
+_JOINT_COLOR = (0.25, 0.25, 0.28, 1.0)
+_PRIMITIVES = ("Box", "Cylinder", "Sphere")
+
+
+def link_geometry(model_or_robot: object, tool: str | None = None,
+                  radius: float | None = None) -> pin.GeometryModel:  # fmt: skip
+    """Simple visual geometry of any model, from its joint placements (no meshes).
+
+    A cylinder along every link: from each joint's origin to the origin of each child joint (the
+    universe's one from the world origin to the first joint) and to the ``tool`` frame, attached
+    to the parent joint; at every joint a darker cylinder along its axis (revolute), a cube
+    (prismatic) or a sphere (any other).
+
+    Args:
+        model_or_robot: a ``pinocchio.Model`` or ``pinocchio.RobotWrapper``.
+        tool: the tool frame the last link reaches (default :func:`youbot_model.tool_frame`'s).
+        radius: of the link cylinders [m]; default 3 % of the summed link lengths, within
+            [5 mm, 40 mm].
+
+    Returns:
+        A ``pinocchio.GeometryModel`` of coal boxes, cylinders and spheres (axis z of each
+        cylinder along its link), placed in the joint frames, coloured :data:`LINK_COLOR`.
+    """
+    tool = ym.tool_frame(model_or_robot, tool)
+    model = as_model(model_or_robot, "model_or_robot")
+    segments: list[tuple[int, np.ndarray, str]] = []  # (joint, end point in the joint frame [m], name)
+    for j in range(1, model.njoints):
+        end = np.array(model.jointPlacements[j].translation)
+        segments.append((int(model.parents[j]), end, model.names[j]))
+    f = model.frames[model.getFrameId(tool)]
+    segments.append((int(f.parentJoint), np.array(f.placement.translation), tool))
+    total = sum(float(np.linalg.norm(e)) for _, e, _ in segments)
+    r = float(radius) if radius is not None else min(0.04, max(0.005, 0.03 * total))
+    frame_of = {0: 0}
+    for k, fr in enumerate(model.frames):
+        if fr.type == pin.FrameType.JOINT:
+            frame_of.setdefault(int(fr.parentJoint), k)
+    geom = pin.GeometryModel()
+
+    def add(name: str, joint: int, placement: pin.SE3, shape: Any, color: tuple[float, ...]) -> None:
+        g = pin.GeometryObject(name, joint, frame_of.get(joint, 0), placement, shape)
+        g.meshColor = np.array(color)
+        geom.addGeometryObject(g)
+
+    z = np.array([0.0, 0.0, 1.0])
+    for joint, end, name in segments:
+        length = float(np.linalg.norm(end))
+        if length < 1e-6:
+            continue
+        R = pin.Quaternion.FromTwoVectors(z, end / length).matrix()
+        add(f"link_to_{name}", joint, pin.SE3(R, 0.5 * end), coal.Cylinder(r, length), LINK_COLOR)
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    for j in range(1, model.njoints):
+        S = np.asarray(data.joints[j].S).reshape(6, -1)
+        if S.shape[1] == 1 and np.linalg.norm(S[3:, 0]) > 0.5:  # revolute: along its axis
+            R = pin.Quaternion.FromTwoVectors(z, S[3:, 0] / np.linalg.norm(S[3:, 0])).matrix()
+            add(f"joint_{model.names[j]}", j, pin.SE3(R, np.zeros(3)), coal.Cylinder(1.3 * r, 3.0 * r),
+                _JOINT_COLOR)  # fmt: skip
+        elif S.shape[1] == 1:
+            add(f"joint_{model.names[j]}", j, pin.SE3.Identity(), coal.Box(2.4 * r, 2.4 * r, 2.4 * r),
+                _JOINT_COLOR)  # fmt: skip
+        else:
+            add(f"joint_{model.names[j]}", j, pin.SE3.Identity(), coal.Sphere(1.4 * r), _JOINT_COLOR)
+    return geom
+
+
+def _drawable(robot: pin.RobotWrapper) -> pin.RobotWrapper:
+    """``robot`` if its visual model is boxes, cylinders and spheres (the youBot's), else the same
+    model with :func:`link_geometry` (a new wrapper: ``tool_frame``, ``robot_name``, ``urdf`` kept)."""
+    visual = getattr(robot, "visual_model", None)
+    if getattr(robot, "variant", None) is not None or (
+            isinstance(visual, pin.GeometryModel) and visual.ngeoms > 0
+            and all(type(g.geometry).__name__ in _PRIMITIVES for g in visual.geometryObjects)):  # fmt: skip
+        return robot
+    collision = getattr(robot, "collision_model", None)
+    collision = collision if isinstance(collision, pin.GeometryModel) else pin.GeometryModel()
+    tool = ym.tool_frame(robot)
+    out = pin.RobotWrapper(robot.model, collision, link_geometry(robot.model, tool))
+    out.tool_frame = tool
+    out.robot_name = str(getattr(robot, "robot_name", None) or robot.model.name)
+    out.urdf = getattr(robot, "urdf", None)
+    return out
+
+
 def load_log(source: object, *, topic: str | None = None, convention: str = "youbot_description",
-             check: bool = False, force: bool = False) -> Log:  # fmt: skip
+             check: bool = False, force: bool = False, robot: object = None) -> Log:  # fmt: skip
     """A :class:`Log` from a file, a folder, a result or a dict of arrays.
 
     Args:
@@ -313,34 +444,54 @@ def load_log(source: object, *, topic: str | None = None, convention: str = "you
         check: check a recording's sample times and joint limits
             (:mod:`youbot_model.identify.checks`); simulation logs are not checked.
         force: with ``check``, let the problems through as warnings (:attr:`Log.notes`).
+        robot: the model of the log instead of the youBot variant it implies (:meth:`Log.robot`):
+            a name or URDF of :func:`youbot_model.load_robot` or a ``pinocchio.RobotWrapper`` (its
+            ``tool_frame`` is the tool of a recording's forward kinematics); the log's joints must
+            be joints of it (by name; a log without names: its joints, in order).  None or
+            ``"youbot"``: the model the log implies.  A Log passed in is returned as it is.
 
     Raises:
         LogError: no such file, not a readable archive (e.g. truncated), a missing or
-            inconsistent field (the message names it), a failed check.
+            inconsistent field (the message names it), a failed check, a joint the robot lacks.
+        UnknownNameError, DescriptionError: ``robot`` is not a known name or a loadable URDF.
     """
     if isinstance(source, Log):
         return source
-    options = {"topic": topic, "convention": convention, "check": check, "force": force}
+    options = {"topic": topic, "convention": convention, "check": check, "force": force,
+               "robot": _robot_of(robot)}  # fmt: skip
     if isinstance(source, (str, Path)):
         return _read(Path(source), options)
     if isinstance(source, Mapping):
         arrays = {k: np.asarray(v) for k, v in source.items()}
         if not any(k in arrays for k in _SIMULATED):
             return _recording(arrays, None, arrays, {}, options)
-        return _simulated(arrays, None, {}, convention)
+        return _simulated(arrays, None, {}, options)
     log, metrics = getattr(source, "log", None), getattr(source, "metrics", None)
     if isinstance(log, Mapping):
-        return _simulated({k: np.asarray(v) for k, v in log.items()}, None, dict(metrics or {}), convention)
+        return _simulated({k: np.asarray(v) for k, v in log.items()}, None, dict(metrics or {}), options)
     raise LogError(f"expected a log file, a folder, a simulation result or a dict of arrays, got "
                    f"{type(source).__name__}")  # fmt: skip
 
 
+def _robot_of(robot: object) -> pin.RobotWrapper | None:
+    """The RobotWrapper of :func:`load_log`'s ``robot`` argument (None: the log's own model)."""
+    if robot is None or (isinstance(robot, str) and robot == YOUBOT):
+        return None
+    if isinstance(robot, (str, Path)):
+        return ym.load_robot(robot)
+    if not isinstance(getattr(robot, "model", None), pin.Model):
+        raise OptionError(f"robot: expected a robot name, a URDF path or a RobotWrapper, got "
+                             f"{type(robot).__name__}")  # fmt: skip
+    return robot
+
+
 def _simulated(arrays: dict[str, np.ndarray], path: Path | None, metrics: dict[str, Any],
-               convention: str) -> Log:  # fmt: skip
+               options: dict[str, Any]) -> Log:  # fmt: skip
+    convention = options["convention"]
     if convention != "youbot_description":
         raise LogError(f"convention {convention!r} applies to recordings; a simulation log is in the "
                        "youbot_description convention", path, "q")  # fmt: skip
-    return Log(arrays, path, metrics)
+    return Log(arrays, path, metrics, robot=options["robot"])
 
 
 def _recording(source: object, path: Path | None, arrays: Mapping[str, np.ndarray], metrics: dict[str, Any],
@@ -350,14 +501,19 @@ def _recording(source: object, path: Path | None, arrays: Mapping[str, np.ndarra
 
     if isinstance(source, Mapping):
         source = {k: v for k, v in source.items() if k in ("t", "q", "dq", "tau", "joint_names")}
-    js = read_joint_states(source, topic=options["topic"], convention=options["convention"],
+    robot = options["robot"]
+    wanted = None if robot is None else tuple(list(robot.model.names)[1:])  # CSV and ROS columns by name
+    js = read_joint_states(source, wanted, topic=options["topic"], convention=options["convention"],
                            force=options["force"], check=options["check"])  # fmt: skip
-    fields = {"t": js.t, "q": js.q, "joint_names": np.array(js.joint_names)}
+    names = js.joint_names
+    if wanted is not None and "joint_names" not in arrays and len(names) == len(wanted):
+        names = wanted  # a .npz or mapping without names: the robot's joints, in order
+    fields = {"t": js.t, "q": js.q, "joint_names": np.array(names)}
     fields.update({k: a for k, a in (("dq", js.dq), ("tau", js.tau)) if a is not None})
     fields.update({k: np.asarray(arrays[k]) for k in _RECORDING_META if k in arrays})
-    log = Log(fields, path, metrics, js.notes)
+    log = Log(fields, path, metrics, js.notes, robot=robot)
     if options["check"]:
-        problems = limit_problems(js.t, js.q, js.joint_names, log.robot().model, js.source,
+        problems = limit_problems(js.t, js.q, names, log.robot().model, js.source,
                                   options["convention"])  # fmt: skip
         log.notes += enforce(problems, options["force"])
     return log.fill_tool_path()
@@ -397,4 +553,4 @@ def _read(path: Path, options: dict[str, Any]) -> Log:
     metrics = metrics if isinstance(metrics, dict) else {}
     if not any(k in arrays for k in _SIMULATED):
         return _recording(path, path, arrays, metrics, options)
-    return _simulated(arrays, path, metrics, options["convention"])
+    return _simulated(arrays, path, metrics, options)

@@ -37,6 +37,7 @@ import pinocchio as pin
 
 from control.core.adaptive import SUBNET_TORQUES
 from control.core.controller import check_period
+from control.core.saturation import begin_run, end_run
 from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import OptionError
 from youbot_model.robots import tool_frame as resolve_tool_frame
@@ -268,7 +269,9 @@ def simulate(
             applied torque; ``on_step`` gets the commanded one.
 
         Without ``sensor`` and ``actuator`` the loop is the plain one (one flag test per period);
-        with either, the metrics add ``dropped_samples``.
+        with either, the metrics add ``dropped_samples``.  Persistent saturation: the controller's
+        monitor restarts at t = 0 with the run; the metrics add ``saturation_episodes``,
+        ``longest_saturation_s`` [s] and ``saturation`` (the episodes; :mod:`control.core.saturation`).
 
     Returns:
         :class:`SimResult`.
@@ -298,6 +301,7 @@ def simulate(
     hooked = sensor is not None or actuator is not None
     screen = getattr(controller, "guided_targets", None) if guidance is not None else None
     carry, dropped, tau_held = 0.0, 0, None  # (hooked loop) time since the last call not yet passed on [s]
+    saturation = begin_run(controller)  # its episodes' times are the run's
     while t < cfg.duration - 1e-12:
         if events and events[0].t <= t:
             while events and events[0].t <= t:
@@ -352,6 +356,7 @@ def simulate(
     log = logger.finish(k)
     wall = time.perf_counter() - wall0
     metrics = _metrics(log, cfg, stable, wall, t)
+    metrics.update(end_run(saturation, controller, log))
     if hooked:
         metrics["dropped_samples"] = dropped
     return SimResult(log, metrics)

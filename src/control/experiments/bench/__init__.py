@@ -66,8 +66,10 @@ flag), :mod:`~control.experiments.bench.cases` (the states and the timed objects
 :mod:`~control.experiments.bench.fast` (the toolkit's quantities),
 :mod:`~control.experiments.bench.reference` (the thesis formulas),
 :mod:`~control.experiments.bench.closed_loop` (``frantic`` and the profile),
-:mod:`~control.experiments.bench.machine` (the machine) and
-:mod:`~control.experiments.bench.runner` (:func:`run` and :func:`report`).
+:mod:`~control.experiments.bench.machine` (the machine),
+:mod:`~control.experiments.bench.runner` (:func:`run` and :func:`report`) and
+:mod:`~control.experiments.bench.scaling` (``--scaling``: the control step across arms of 5 to
+10 joints against the bare Pinocchio calls it cannot avoid).
 """
 
 from control.experiments.bench.machine import machine
