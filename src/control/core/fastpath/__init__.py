@@ -20,7 +20,10 @@ and ``cartesian_step``, the guidance and adaptive kernels back to back (:mod:`co
 
 The Python classes keep every option check, error and report; they call a kernel only in the
 configurations it implements and fall back to their Python code otherwise (``fast=False``
-forces the Python code; so does the environment variable ``YOUBOT_FASTPATH=0``).
+forces the Python code; so does the environment variable ``YOUBOT_FASTPATH=0``).  An
+installation whose kernels cannot run with the running Pinocchio (not built, not loadable, built
+against another release) says so once, with a :class:`KernelsUnavailableWarning` that tells how
+to build them.
 ``tests/test_fastpath.py`` compares each kernel with the Python path on random states.
 
 The kernels receive their model as :func:`model_spec`: the joints (parent, type, axis,
@@ -54,17 +57,35 @@ extension's).  The names:
   ``INFO_DAMPING``, ``INFO_MANIPULABILITY``, ``INFO_RESIDUAL``, ``INFO_SIZE`` of them; its
   constructor codes ``WEIGHTING_NONE`` / ``WEIGHTING_MATRIX`` / ``WEIGHTING_ERROR_ONLY`` and
   ``LIMITS_OFF`` / ``LIMITS_CLAMP`` / ``LIMITS_REDIRECT``;
-* the plant kernel's returned flag ``P_NONFINITE`` (the state became non-finite; not written);
+* the plant kernel's returned flag ``P_NONFINITE`` (the state became non-finite; not written)
+  and ``MAX_SUBSTEPS``, the most substeps one call integrates;
 * ``cartesian_step`` returns the guidance flags (``STEP_GUIDANCE_MASK``) ``|`` the controller's
   flags ``<< STEP_CONTROLLER_SHIFT``.
 
 There is no limit on the number of joints: which joints the guidance limited is a column of
 ``X``, not a bit of the returned flags.
+
+What the kernels check
+----------------------
+The Python classes check their arguments and raise the toolkit's errors; the kernels check
+again, as the last line, before they touch any memory, so that no call can crash the
+interpreter: the model spec (at least one joint, every array's shape against the joint count,
+each parent index below its joint's index, known joint type codes, the frame's parent joint in
+range), every array against the sizes of the model (inputs: float64 of native byte order and
+the expected shape, any strides; outputs, written in place: also writable, aligned and
+C-contiguous), the mode codes, the scalars (periods, substep lengths and widths finite and > 0,
+``0 <= n <= MAX_SUBSTEPS`` substeps) and that ``self`` is a constructed kernel.  A bad value or
+shape raises ValueError, a bad index IndexError, a wrong type or dtype TypeError, each naming
+the argument and what was expected.  ``tests/test_kernel_safety.py`` fuzzes every entry point
+(in a subprocess: a crash fails the test) and runs the kernel tests under AddressSanitizer.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import sys
+import warnings
 
 import numpy as np
 import pinocchio as pin  # loads libpinocchio_default, which the extension links against
@@ -85,7 +106,7 @@ FALLBACK_CONSTANTS: dict[str, int] = {
     "INFO_SIGMA": 0, "INFO_DAMPING": 1, "INFO_MANIPULABILITY": 2, "INFO_RESIDUAL": 3, "INFO_SIZE": 4,
     "WEIGHTING_NONE": 0, "WEIGHTING_MATRIX": 1, "WEIGHTING_ERROR_ONLY": 2,
     "LIMITS_OFF": 0, "LIMITS_CLAMP": 1, "LIMITS_REDIRECT": 2,
-    "P_NONFINITE": 1,
+    "P_NONFINITE": 1, "MAX_SUBSTEPS": 1_000_000,
     "STEP_CONTROLLER_SHIFT": 16, "STEP_GUIDANCE_MASK": (1 << 16) - 1,
 }  # fmt: skip
 #: The joint type codes of the C++ source (``contract::JOINT_TYPES``), used without the extension.
@@ -94,11 +115,25 @@ FALLBACK_JOINT_TYPES: dict[str, int] = {
     "JointModelPZ": 5, "JointModelRevoluteUnaligned": 6, "JointModelPrismaticUnaligned": 7,
 }  # fmt: skip
 
+
+class KernelsUnavailableWarning(UserWarning):
+    """The installation has no usable kernels: :data:`BUILD_PROBLEM` (not built, not loadable,
+    built against another Pinocchio release).  Issued once per process, at the first
+    :func:`available` call (the first controller, guidance or plant built); the controllers and
+    plants then run their Python code (same results, slower).  The message says how to build
+    the kernels for the running Pinocchio.  ``warnings.simplefilter("ignore",
+    KernelsUnavailableWarning)`` silences it."""
+
+
 try:
     import control.core.fastpath._ext as _built  # compiled: no stub, mypy takes it as Any
-except ImportError as exc:  # built without the extension (YOUBOT_BUILD_EXTENSION=0) or no compiler
-    _built = None
-    REASON = f"the compiled extension control.core.fastpath._ext is not available ({exc})"
+except ImportError as exc:  # built without the extension (YOUBOT_BUILD_EXTENSION=0), no compiler, or
+    _built = None  # compiled against another Pinocchio whose libpinocchio_default it cannot link with
+    if importlib.util.find_spec(f"{__name__}._ext") is None:
+        REASON = "the compiled extension control.core.fastpath._ext is not built"
+    else:
+        REASON = (f"the compiled extension control.core.fastpath._ext does not load with Pinocchio "
+                  f"{pin.__version__} ({exc})")  # fmt: skip
 else:
     REASON = ""
     if not hasattr(_built, "CONSTANTS"):  # a build of the sources before the contract was exported
@@ -118,8 +153,9 @@ def compiled_constants() -> dict[str, object] | None:
 
 
 def _value(name: str) -> int:
-    """The contract's constant ``name``: the extension's, else :data:`FALLBACK_CONSTANTS`'."""
-    return int(getattr(_built, name)) if _built is not None else FALLBACK_CONSTANTS[name]
+    """The contract's constant ``name``: the extension's, else :data:`FALLBACK_CONSTANTS`' (also
+    for a build of other sources that lacks it: its kernels are then not used, see :data:`ext`)."""
+    return int(getattr(_built, name)) if hasattr(_built, name) else FALLBACK_CONSTANTS[name]
 
 
 #: Pinocchio joint short name → the kernels' type code (the extension's, else the fallback).
@@ -165,15 +201,23 @@ LIMITS_OFF: int = _value("LIMITS_OFF")
 LIMITS_CLAMP: int = _value("LIMITS_CLAMP")
 LIMITS_REDIRECT: int = _value("LIMITS_REDIRECT")
 P_NONFINITE: int = _value("P_NONFINITE")
+MAX_SUBSTEPS: int = _value("MAX_SUBSTEPS")
 STEP_CONTROLLER_SHIFT: int = _value("STEP_CONTROLLER_SHIFT")
 STEP_GUIDANCE_MASK: int = _value("STEP_GUIDANCE_MASK")
 
 #: The extension module when its kernels are used, else None (:data:`REASON` says why).
 ext = _built
+if ext is not None and set(ext.CONSTANTS) != set(FALLBACK_CONSTANTS):  # a build of other sources
+    REASON = ("control.core.fastpath._ext was built from other sources (its contract differs from this "
+              "module's): reinstall the package")  # fmt: skip
+    ext = None
 if ext is not None and ext.PINOCCHIO_VERSION != pin.__version__:
     REASON = (f"control.core.fastpath._ext was built against Pinocchio {ext.PINOCCHIO_VERSION}, this is "
-              f"{pin.__version__}: reinstall the package")  # fmt: skip
+              f"{pin.__version__}")  # fmt: skip
     ext = None
+#: Why the installed kernels cannot run with this Pinocchio ("" when they can: YOUBOT_FASTPATH=0
+#: alone is no problem); reported once by :class:`KernelsUnavailableWarning`.
+BUILD_PROBLEM: str = REASON
 if ext is not None and os.environ.get("YOUBOT_FASTPATH", "1") == "0":
     REASON = "disabled by YOUBOT_FASTPATH=0"
     ext = None
@@ -181,6 +225,7 @@ if ext is not None and os.environ.get("YOUBOT_FASTPATH", "1") == "0":
 __all__ = [
     "A_NONFINITE",
     "A_SATURATED",
+    "BUILD_PROBLEM",
     "FALLBACK_CONSTANTS",
     "FALLBACK_JOINT_TYPES",
     "G_JOINT_LIMIT",
@@ -198,6 +243,7 @@ __all__ = [
     "LIMITS_CLAMP",
     "LIMITS_OFF",
     "LIMITS_REDIRECT",
+    "MAX_SUBSTEPS",
     "PLACEMENT_SIZE",
     "P_NONFINITE",
     "REASON",
@@ -226,6 +272,7 @@ __all__ = [
     "X_DQ",
     "X_E",
     "X_LIMITED",
+    "KernelsUnavailableWarning",
     "available",
     "compiled_constants",
     "ext",
@@ -234,8 +281,26 @@ __all__ = [
 ]
 
 
+_warned = False
+
+
 def available() -> bool:
-    """Whether the compiled kernels can be used (else :data:`REASON` says why not)."""
+    """Whether the compiled kernels can be used (else :data:`REASON` says why not).
+
+    The first call that finds an installation problem (:data:`BUILD_PROBLEM`) issues the one
+    :class:`KernelsUnavailableWarning` of the process.
+    """
+    global _warned
+    if BUILD_PROBLEM and not _warned:
+        _warned = True
+        warnings.warn(
+            f"{BUILD_PROBLEM}; the controllers and plants run their Python code (same results, slower). "
+            f"To build the kernels for Pinocchio {pin.__version__}, reinstall the package from its "
+            f"checkout with this environment's pip, which compiles them against the installed pin "
+            f"(a C++17 compiler needed): `{sys.executable} -m pip install --force-reinstall --no-deps .` "
+            f"(add --no-build-isolation if setuptools, pybind11 and cmeel-eigen are installed here)",
+            KernelsUnavailableWarning, stacklevel=2,
+        )  # fmt: skip
     return ext is not None
 
 
@@ -251,11 +316,26 @@ def model_spec(model: pin.Model, frame_id: int = 0) -> tuple:
     """The description of ``model`` the kernels rebuild (see the module docstring).
 
     Args:
-        model: a model whose joints all have one degree of freedom of the types in
-            :data:`JOINT_TYPES`.
-        frame_id: the frame the kernel needs (the tool frame of the guidance; 0 otherwise).
+        model: a model with at least one joint, whose joints all have one degree of freedom of
+            the types in :data:`JOINT_TYPES`.
+        frame_id: the frame the kernel needs (the tool frame of the guidance; 0 otherwise), in
+            ``[0, model.nframes)``.
+
+    Raises:
+        ValueError: the model has no joint or a joint type the kernels do not implement.
+        IndexError: ``frame_id`` is not a frame of the model.
     """
     nj = model.njoints - 1
+    if nj < 1:
+        raise ValueError("model_spec: the kernels need a model with at least one joint, got none")
+    bad = unsupported_joint(model)
+    if bad is not None:
+        raise ValueError(f"model_spec: joint type {bad} is not implemented by the kernels "
+                         f"(expected one of {sorted(JOINT_TYPES)})")  # fmt: skip
+    nf = model.nframes
+    if isinstance(frame_id, bool) or not isinstance(frame_id, int | np.integer) or not 0 <= frame_id < nf:
+        raise IndexError(f"model_spec: frame_id: expected a frame index in [0, {nf}), got {frame_id!r}")
+    frame_id = int(frame_id)  # (Pinocchio's vectors take Python ints only)
     axes = np.zeros((nj, 3))
     placements = np.zeros((nj, PLACEMENT_SIZE))
     types = []

@@ -3,7 +3,13 @@
 // templates (header-only, the headers of the installed `pin` wheel), one call per control period
 // instead of dozens of Python/numpy calls.
 //
-// The Python classes own the options, the checks and the errors; these kernels only compute.
+// The Python classes own the options, the checks and the errors users see.  The kernels check
+// again, as the last line: every size, index, frame id, array layout and scalar they are handed
+// (section "Argument checks" below) is validated before any memory is touched, and a bad one
+// raises a Python exception (std::invalid_argument → ValueError, std::out_of_range → IndexError,
+// py::type_error → TypeError) naming the argument and what was expected, so that no call from
+// Python can crash the interpreter (tests/test_kernel_safety.py fuzzes them, also under
+// AddressSanitizer).
 // Every kernel receives its Pinocchio model as the description control.core.fastpath.model_spec
 // writes, rebuilt here into a pinocchio::Model, so the C++ side holds exactly the Python model.
 // The tests compare each kernel with the Python path it replaces (tests/test_fastpath.py).
@@ -18,8 +24,16 @@
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/regressor.hpp>
+#if __has_include(<pinocchio/multibody.hpp>)  // Pinocchio 4: the umbrella headers
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/spatial.hpp>
+#else  // Pinocchio 3
+#include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/multibody/data.hpp>
+#include <pinocchio/multibody/model.hpp>
+#include <pinocchio/spatial/explog.hpp>
+#include <pinocchio/spatial/skew.hpp>
+#endif
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -29,6 +43,9 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <cstring>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 #include <tuple>
 #include <utility>
@@ -84,6 +101,8 @@ constexpr int LIMITS_OFF = 0, LIMITS_CLAMP = 1, LIMITS_REDIRECT = 2;
 
 // PlantKernel.advance: returned flag
 constexpr int P_NONFINITE = 1;  // the new state is not finite (the caller keeps the old one)
+// PlantKernel.advance: the most substeps one call integrates (0 ≤ n ≤ MAX_SUBSTEPS)
+constexpr int MAX_SUBSTEPS = 1000000;
 
 // cartesian_step: the guidance flags | the controller flags << STEP_CONTROLLER_SHIFT
 constexpr int STEP_CONTROLLER_SHIFT = 16;
@@ -107,7 +126,7 @@ const std::pair<const char *, int> INTEGERS[] = {
     {"WEIGHTING_NONE", WEIGHTING_NONE}, {"WEIGHTING_MATRIX", WEIGHTING_MATRIX},
     {"WEIGHTING_ERROR_ONLY", WEIGHTING_ERROR_ONLY},
     {"LIMITS_OFF", LIMITS_OFF}, {"LIMITS_CLAMP", LIMITS_CLAMP}, {"LIMITS_REDIRECT", LIMITS_REDIRECT},
-    {"P_NONFINITE", P_NONFINITE},
+    {"P_NONFINITE", P_NONFINITE}, {"MAX_SUBSTEPS", MAX_SUBSTEPS},
     {"STEP_CONTROLLER_SHIFT", STEP_CONTROLLER_SHIFT}, {"STEP_GUIDANCE_MASK", STEP_GUIDANCE_MASK},
 };
 
@@ -122,11 +141,56 @@ const std::pair<const char *, int> JOINT_TYPES[] = {
 
 using namespace contract;
 
-// A Pinocchio model from its description, as control.core.fastpath.model_spec writes it: per
-// joint (in order 1..njoints−1) its parent, type code (contract::JOINT_*), axis, placement in the
-// parent joint [R | t] (PLACEMENT_SIZE values) and inertia as Pinocchio's INERTIA_SIZE dynamic
-// parameters; the armature, the gravity [m/s²] and one frame (parent joint, placement).  Every
-// multibody algorithm below then runs on the same numbers as the Python model.
+// ---------------------------------------------------------------------------------------------
+// Argument checks.  Every entry point below validates what it is handed with these before it
+// reads or writes anything (the Python callers check first: these are the last line).  A size,
+// shape, layout or scalar value: ValueError (std::invalid_argument); an index (parent joint,
+// frame parent): IndexError (std::out_of_range); not an array, another dtype or byte order, an
+// object that is not a constructed kernel: TypeError.  Each message names the argument and
+// what was expected.
+// ---------------------------------------------------------------------------------------------
+
+[[noreturn]] void bad_value(const std::string &msg) { throw std::invalid_argument(msg); }
+[[noreturn]] void bad_index(const std::string &msg) { throw std::out_of_range(msg); }
+
+std::string str(double x) {
+  std::ostringstream o;
+  o.precision(17);
+  o << x;
+  return o.str();
+}
+
+void check_size(Eigen::Index got, Eigen::Index expected, const char *name) {
+  if (got != expected)
+    bad_value(std::string(name) + ": expected " + std::to_string(expected) + " values, got " + std::to_string(got));
+}
+
+// scalars: finite, finite and > 0, finite and ≥ 0
+void check_finite(double x, const char *name) {
+  if (!std::isfinite(x)) bad_value(std::string(name) + ": expected a finite number, got " + str(x));
+}
+void check_positive(double x, const char *name) {
+  if (!(std::isfinite(x) && x > 0.0)) bad_value(std::string(name) + ": expected a finite number > 0, got " + str(x));
+}
+void check_non_negative(double x, const char *name) {
+  if (!(std::isfinite(x) && x >= 0.0)) bad_value(std::string(name) + ": expected a finite number >= 0, got " + str(x));
+}
+
+std::string shape_str(Eigen::Index rows, Eigen::Index cols) {  // cols < 0: a vector
+  return cols < 0 ? "(" + std::to_string(rows) + ",)" : "(" + std::to_string(rows) + ", " + std::to_string(cols) + ")";
+}
+
+// ---------------------------------------------------------------------------------------------
+// The model spec: a Pinocchio model from its description, as control.core.fastpath.model_spec
+// writes it: per joint (in order 1..njoints−1) its parent, type code (contract::JOINT_*), axis,
+// placement in the parent joint [R | t] (PLACEMENT_SIZE values) and inertia as Pinocchio's
+// INERTIA_SIZE dynamic parameters; the armature, the gravity [m/s²] and one frame (parent joint,
+// placement).  Every multibody algorithm below then runs on the same numbers as the Python model.
+// Checked: at least one joint, every array's shape against the joint count, each parent index
+// below its joint's own index (a tree in Pinocchio's order), each type code known (every type is
+// one degree of freedom: nq = nv = the joint count), the frame's parent joint in range.
+// ---------------------------------------------------------------------------------------------
+
 struct Built {
   Model model;
   pinocchio::FrameIndex frame;
@@ -138,20 +202,42 @@ pinocchio::SE3 placement(const RowMat &P, Eigen::Index i) {
   return pinocchio::SE3(R, Eigen::Vector3d(P(i, 9), P(i, 10), P(i, 11)));
 }
 
+void check_spec_shape(const char *name, Eigen::Index rows, Eigen::Index cols, Eigen::Index want_rows,
+                      Eigen::Index want_cols) {
+  if (rows != want_rows || cols != want_cols)
+    bad_value(std::string("model spec: ") + name + ": expected shape " + shape_str(want_rows, want_cols) +
+              ", got " + shape_str(rows, cols));
+}
+
 Built build_model(const std::vector<int> &parents, const std::vector<int> &types, const RowMat &axes,
                   const RowMat &placements, const RowMat &inertias, const VectorXd &armature,
                   const VectorXd &gravity, int frame_parent, const RowMat &frame_placement) {
   const auto nj = static_cast<Eigen::Index>(parents.size());
-  if (static_cast<Eigen::Index>(types.size()) != nj || axes.rows() != nj || axes.cols() != 3 ||
-      placements.rows() != nj || placements.cols() != PLACEMENT_SIZE || inertias.rows() != nj ||
-      inertias.cols() != INERTIA_SIZE || armature.size() != nj || gravity.size() != 3 ||
-      frame_placement.rows() != 1 || frame_placement.cols() != PLACEMENT_SIZE)
-    throw py::value_error("model spec: inconsistent sizes");
+  if (nj < 1) bad_value("model spec: parents: expected at least one joint, got none");
+  check_spec_shape("types", static_cast<Eigen::Index>(types.size()), -1, nj, -1);
+  check_spec_shape("axes", axes.rows(), axes.cols(), nj, 3);
+  check_spec_shape("placements", placements.rows(), placements.cols(), nj, PLACEMENT_SIZE);
+  check_spec_shape("inertias", inertias.rows(), inertias.cols(), nj, INERTIA_SIZE);
+  check_spec_shape("armature", armature.size(), -1, nj, -1);
+  check_spec_shape("gravity", gravity.size(), -1, 3, -1);
+  check_spec_shape("frame placement", frame_placement.rows(), frame_placement.cols(), 1, PLACEMENT_SIZE);
+  for (Eigen::Index i = 0; i < nj; ++i) {  // joint i + 1: its parent is a joint before it (0: the universe)
+    if (parents[i] < 0 || parents[i] > i)
+      bad_index("model spec: parents[" + std::to_string(i) + "] = " + std::to_string(parents[i]) +
+                ": expected a parent joint index in [0, " + std::to_string(i) + "] (below joint " +
+                std::to_string(i + 1) + "'s own index)");
+    if (types[i] < JOINT_RX || types[i] > JOINT_PRISMATIC_UNALIGNED)
+      bad_value("model spec: types[" + std::to_string(i) + "] = " + std::to_string(types[i]) +
+                ": unknown joint type code (expected " + std::to_string(JOINT_RX) + ".." +
+                std::to_string(JOINT_PRISMATIC_UNALIGNED) + ", contract::JOINT_TYPES)");
+  }
+  if (frame_parent < 0 || frame_parent > nj)
+    bad_index("model spec: frame parent = " + std::to_string(frame_parent) + ": expected a joint index in [0, " +
+              std::to_string(nj) + "]");
   Built b;
   Model &m = b.model;
   for (Eigen::Index i = 0; i < nj; ++i) {
     const auto parent = static_cast<pinocchio::JointIndex>(parents[i]);
-    if (parents[i] < 0 || parents[i] > i) throw py::value_error("model spec: bad parent index");
     const Eigen::Vector3d axis = axes.row(i).transpose();
     const std::string name = "j" + std::to_string(i + 1);
     const pinocchio::SE3 M = placement(placements, i);
@@ -165,16 +251,15 @@ Built build_model(const std::vector<int> &parents, const std::vector<int> &types
       case JOINT_PZ: jm = pinocchio::JointModelPZ(); break;
       case JOINT_REVOLUTE_UNALIGNED: jm = pinocchio::JointModelRevoluteUnaligned(axis); break;
       case JOINT_PRISMATIC_UNALIGNED: jm = pinocchio::JointModelPrismaticUnaligned(axis); break;
-      default: throw py::value_error("model spec: unknown joint type code " + std::to_string(types[i]));
+      default: bad_value("model spec: unknown joint type code " + std::to_string(types[i]));  // checked above
     }
     const auto id = m.addJoint(parent, jm, M, name);
     const pinocchio::Inertia::Vector10 pi = inertias.row(i).transpose();
     m.inertias[id] = pinocchio::Inertia::FromDynamicParameters(pi);
   }
-  if (m.nv != armature.size()) throw py::value_error("model spec: one degree of freedom per joint expected");
+  if (m.nv != nj || m.nq != nj) bad_value("model spec: one degree of freedom per joint expected");
   m.armature = armature;
-  m.gravity.linear(gravity);
-  if (frame_parent < 0 || frame_parent > nj) throw py::value_error("model spec: bad frame parent");
+  m.gravity.linear(Eigen::Vector3d(gravity));  // fixed size: Pinocchio 3 asserts it at compile time
   b.frame = m.addFrame(pinocchio::Frame("tool", static_cast<pinocchio::JointIndex>(frame_parent), 0,
                                         placement(frame_placement, 0), pinocchio::OP_FRAME));
   return b;
@@ -192,53 +277,135 @@ Built build(const Spec &s) {
 using RefC = Eigen::Ref<const VectorXd>;  // the argument type of libpinocchio's instantiations
 
 // ---------------------------------------------------------------------------------------------
-// numpy arrays without conversion: the kernels take the loop's arrays as they come (any stride),
-// read through a Map; anything else (wrong type, dtype or length) is a TypeError naming it.  The
-// Python callers check values and shapes first, so this is a guard, not the user-facing check.
+// numpy arrays without conversion: the kernels take the loop's arrays as they come.  An input
+// (read only) is any float64 array of native byte order and the expected shape, with any
+// strides: its elements are copied into the kernel's own vectors one by one from data + i·stride,
+// as numpy itself reads them (views, negative steps, unaligned buffers are read correctly).  An
+// output (written in place) must also be writable, aligned and C-contiguous.  Anything else is
+// refused before it is read or written: not an array, another dtype or byte order: TypeError;
+// another shape, a read-only, unaligned or strided output: ValueError, naming the argument.
 // ---------------------------------------------------------------------------------------------
 
 using VMap = Eigen::Map<const VectorXd, 0, Eigen::InnerStride<>>;
 using MVMap = Eigen::Map<VectorXd, 0, Eigen::InnerStride<>>;
-using M3Map = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>, 0, Eigen::Stride<Eigen::Dynamic, Eigen::Dynamic>>;
+using RowMat3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+using M3Map = Eigen::Map<const RowMat3, 0, Eigen::Stride<Eigen::Dynamic, Eigen::Dynamic>>;
+namespace npy = py::detail;
 
-py::detail::PyArray_Proxy *float64_array(py::handle h, int nd, const char *name) {
-  const auto &api = py::detail::npy_api::get();
-  if (!api.PyArray_Check_(h.ptr())) throw py::type_error(std::string(name) + ": expected a numpy array");
-  auto *a = py::detail::array_proxy(h.ptr());
-  if (py::detail::array_descriptor_proxy(a->descr)->type_num != py::detail::npy_api::NPY_DOUBLE_ || a->nd != nd)
-    throw py::type_error(std::string(name) + ": expected a float64 array of " + std::to_string(nd) + " dimension(s)");
+std::string shape_str(const npy::PyArray_Proxy *a) {
+  std::string out = "(";
+  for (int k = 0; k < a->nd; ++k) out += (k ? ", " : "") + std::to_string(a->dimensions[k]);
+  return out + (a->nd == 1 ? ",)" : ")");
+}
+
+// The expected shape, for the messages: (rows,) for cols < 0, else (rows, cols); `text` if given.
+struct Want {
+  Eigen::Index rows, cols;
+  const char *text = nullptr;
+  std::string str() const { return text ? std::string(text) : shape_str(rows, cols); }
+};
+
+// h as a float64 array (native byte order) of nd dimensions (the messages are built only on an error)
+const npy::PyArray_Proxy *float64_array(py::handle h, int nd, const char *name, const Want &want) {
+  const auto &api = npy::npy_api::get();
+  if (!api.PyArray_Check_(h.ptr()))
+    throw py::type_error(std::string(name) + ": expected a float64 numpy array of shape " + want.str() +
+                         ", got " + Py_TYPE(h.ptr())->tp_name);
+  const auto *a = npy::array_proxy(h.ptr());
+  const auto *d = npy::array_descriptor_proxy(a->descr);
+#if PY_BIG_ENDIAN
+  constexpr char foreign = '<';
+#else
+  constexpr char foreign = '>';
+#endif
+  if (d->type_num != npy::npy_api::NPY_DOUBLE_ || d->byteorder == foreign)
+    throw py::type_error(std::string(name) + ": expected a float64 array (native byte order) of shape " +
+                         want.str() + ", got dtype " + std::string(py::str(py::handle(a->descr))));
+  if (a->nd != nd) bad_value(std::string(name) + ": expected shape " + want.str() + ", got " + shape_str(a));
   return a;
 }
 
-VMap vec(py::handle h, Eigen::Index n, const char *name) {
-  auto *a = float64_array(h, 1, name);
+// a checked input: its elements are read by copying them out (any strides, any alignment)
+struct In {
+  const char *data;
+  Py_ssize_t s0, s1;  // strides [bytes]
+  double at(Eigen::Index i, Eigen::Index j = 0) const {
+    double x;
+    std::memcpy(&x, data + i * s0 + j * s1, sizeof x);
+    return x;
+  }
+  void into(VectorXd &v) const {  // v already has the checked size
+    for (Eigen::Index i = 0; i < v.size(); ++i) v[i] = at(i);
+  }
+  template <class V3>
+  void into3(V3 &v) const {
+    for (Eigen::Index i = 0; i < 3; ++i) v[i] = at(i);
+  }
+  void into(RowMat3 &R) const {
+    for (Eigen::Index i = 0; i < 3; ++i)
+      for (Eigen::Index j = 0; j < 3; ++j) R(i, j) = at(i, j);
+  }
+};
+
+In vec(py::handle h, Eigen::Index n, const char *name) {
+  const Want want{n, -1};
+  const auto *a = float64_array(h, 1, name, want);
   if (a->dimensions[0] != n)
-    throw py::value_error(std::string(name) + ": expected " + std::to_string(n) + " values, got " +
-                          std::to_string(a->dimensions[0]));
-  return VMap(reinterpret_cast<const double *>(a->data), n, Eigen::InnerStride<>(a->strides[0] / 8));
+    bad_value(std::string(name) + ": expected shape " + want.str() + ", got " + shape_str(a));
+  return In{a->data, a->strides[0], 0};
+}
+
+In mat3(py::handle h, const char *name) {
+  const Want want{3, 3};
+  const auto *a = float64_array(h, 2, name, want);
+  if (a->dimensions[0] != 3 || a->dimensions[1] != 3)
+    bad_value(std::string(name) + ": expected shape " + want.str() + ", got " + shape_str(a));
+  return In{a->data, a->strides[0], a->strides[1]};
+}
+
+// a checked output of shape (rows, cols) (cols < 0: a vector): writable, aligned, C-contiguous
+double *out_data(py::handle h, Eigen::Index rows, Eigen::Index cols, const char *name) {
+  const Want want{rows, cols};
+  const auto *a = float64_array(h, cols < 0 ? 1 : 2, name, want);
+  if (a->dimensions[0] != rows || (cols >= 0 && a->dimensions[1] != cols))
+    bad_value(std::string(name) + ": expected shape " + want.str() + ", got " + shape_str(a));
+  constexpr int need = npy::npy_api::NPY_ARRAY_WRITEABLE_ | npy::npy_api::NPY_ARRAY_ALIGNED_ |
+                       npy::npy_api::NPY_ARRAY_C_CONTIGUOUS_;
+  if ((a->flags & need) != need)
+    bad_value(std::string(name) + ": expected a writable, aligned, C-contiguous float64 array of shape " + want.str() +
+              " (it is written in place), got " +
+              (!(a->flags & npy::npy_api::NPY_ARRAY_WRITEABLE_) ? "a read-only array"
+               : !(a->flags & npy::npy_api::NPY_ARRAY_ALIGNED_) ? "an unaligned array"
+                                                                 : "a non-contiguous array"));
+  return reinterpret_cast<double *>(a->data);
 }
 
 MVMap out_vec(py::handle h, Eigen::Index n, const char *name) {
-  auto *a = float64_array(h, 1, name);
-  if (a->dimensions[0] != n || !(a->flags & py::detail::npy_api::NPY_ARRAY_WRITEABLE_))
-    throw py::value_error(std::string(name) + ": expected a writable array of " + std::to_string(n) + " values");
-  return MVMap(reinterpret_cast<double *>(a->data), n, Eigen::InnerStride<>(a->strides[0] / 8));
+  return MVMap(out_data(h, n, -1, name), n, Eigen::InnerStride<>(1));
 }
 
 Eigen::Map<RowMat> out_rows(py::handle h, Eigen::Index rows, Eigen::Index cols, const char *name) {
-  auto *a = float64_array(h, 2, name);
-  if (a->dimensions[0] != rows || a->dimensions[1] != cols || !(a->flags & py::detail::npy_api::NPY_ARRAY_C_CONTIGUOUS_) ||
-      !(a->flags & py::detail::npy_api::NPY_ARRAY_WRITEABLE_))
-    throw py::value_error(std::string(name) + ": expected a writable C-contiguous (" + std::to_string(rows) + ", " +
-                          std::to_string(cols) + ") array");
-  return Eigen::Map<RowMat>(reinterpret_cast<double *>(a->data), rows, cols);
+  return Eigen::Map<RowMat>(out_data(h, rows, cols, name), rows, cols);
 }
 
-M3Map mat3(py::handle h, const char *name) {
-  auto *a = float64_array(h, 2, name);
-  if (a->dimensions[0] != 3 || a->dimensions[1] != 3) throw py::value_error(std::string(name) + ": expected 3 x 3");
-  return M3Map(reinterpret_cast<const double *>(a->data), 3, 3,
-               Eigen::Stride<Eigen::Dynamic, Eigen::Dynamic>(a->strides[0] / 8, a->strides[1] / 8));
+// ---------------------------------------------------------------------------------------------
+// Calls on an object that is not a constructed kernel.  `Kernel.__new__(Kernel)` makes a Python
+// object whose C++ value was never constructed (pybind11 would hand methods raw storage), and an
+// unbound method can be called on any object: every method takes `self` as a handle and reaches
+// the kernel through constructed<T>, which refuses both with a TypeError.
+// ---------------------------------------------------------------------------------------------
+
+template <class T>
+T &constructed(py::handle self, const char *cls) {
+  static const auto *const ti = npy::get_type_info(typeid(T));  // (registered when the module loaded)
+  if (ti == nullptr || !PyObject_TypeCheck(self.ptr(), ti->type))
+    throw py::type_error(std::string(cls) + ": expected a " + cls + " instance, got " + Py_TYPE(self.ptr())->tp_name);
+  auto *inst = reinterpret_cast<npy::instance *>(self.ptr());
+  auto vh = inst->get_value_and_holder(ti, false);
+  if (!vh || !vh.holder_constructed() || vh.value_ptr() == nullptr)
+    throw py::type_error(std::string(cls) + ": this object was never constructed (created by __new__ without "
+                         "__init__)");
+  return *vh.value_ptr<T>();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -390,14 +557,12 @@ class SlotineLi {
   VectorXd vb_, z_;
 };
 
-void check_size(Eigen::Index got, Eigen::Index expected, const char *name) {
-  if (got != expected)
-    throw py::value_error(std::string(name) + ": expected " + std::to_string(expected) + " values, got " +
-                          std::to_string(got));
-}
-
 // ---------------------------------------------------------------------------------------------
-// Adaptive torque control (control/core/adaptive.py: AdaptiveController.torque and its update)
+// Adaptive torque control (control/core/adaptive.py: AdaptiveController.torque and its update).
+// Checked: both model specs, the gain model's joint count against the model's, λ, k_v, κ
+// finite, the Coulomb width finite > 0, Γ, the box and the effort limits of their sizes; each
+// step: the five joint vectors (nv,), dt finite > 0, the weights (writable (nw,)), `out`
+// (writable (rows, nv)) and the learned subnet's W, V (still of their shapes and layout).
 // ---------------------------------------------------------------------------------------------
 
 class AdaptiveKernel {
@@ -409,7 +574,13 @@ class AdaptiveKernel {
         gain_data_(gain_model_), sl_(model_), n_(model_.nv), p_(10 * (model_.njoints - 1)), shared_(shared),
         record_(record), lam_(lam), kv_(kv), width_(width), kappa_(kappa), adapt_(adapt),
         project_(project), saturate_(saturate), gamma_(gamma), lo_(lo), hi_(hi), limit_(limit) {
-    if (gain_model_.nv != n_) throw py::value_error("gain model: joint count differs from the model");
+    if (gain_model_.nv != n_)
+      bad_value("gain model: expected " + std::to_string(n_) + " joints (the model's), got " +
+                std::to_string(gain_model_.nv));
+    check_finite(lam_, "lam");
+    check_finite(kv_, "kv");
+    check_positive(width_, "width");
+    check_finite(kappa_, "kappa");
     nw_ = (shared_ ? p_ : 3 * p_) + 2 * n_;
     check_size(gamma_.size(), nw_, "gamma");
     check_size(lo_.size(), nw_, "lo");
@@ -430,7 +601,8 @@ class AdaptiveKernel {
 
   // The learned residual subnet (control/core/adaptive.py: the forward pass and the weight
   // update of AdaptiveController's network): f̂ = Ŵᵀσ(V̂ᵀx̄), the Lewis–Yeşildirek–Liu laws.  W (L+1, n) and V (5n+1, L) are
-  // the controller's C-contiguous float64 arrays, updated in place (references kept here).
+  // the controller's C-contiguous float64 arrays, updated in place (references kept here, their
+  // shapes and layout checked again at every step: the arrays are the caller's).
   void set_nn(double gain_w, double gain_v, double kappa, const VectorXd &out_scale, const VectorXd &center,
               const VectorXd &inv_scale, const VectorXd &w_bound, double v_bound, bool squash, py::handle W,
               py::handle V) {
@@ -438,21 +610,19 @@ class AdaptiveKernel {
     check_size(out_scale.size(), n_, "out_scale");
     check_size(center.size(), ni, "center");
     check_size(inv_scale.size(), ni, "inv_scale");
-    if (w_bound.size() != 0) check_size(w_bound.size(), n_, "w_bound");
-    auto *aw = float64_array(W, 2, "W");
-    auto *av = float64_array(V, 2, "V");
+    if (w_bound.size() != 0) check_size(w_bound.size(), n_, "w_bound (or empty: no bound)");
+    const std::string want_v = "(" + std::to_string(ni + 1) + ", L) with L >= 1";
+    const auto *av = float64_array(V, 2, "V", Want{ni + 1, 0, want_v.c_str()});
     const Eigen::Index L = av->dimensions[1];
-    for (auto *a : {aw, av})
-      if (!(a->flags & py::detail::npy_api::NPY_ARRAY_C_CONTIGUOUS_) || !(a->flags & py::detail::npy_api::NPY_ARRAY_WRITEABLE_))
-        throw py::value_error("W, V: expected writable C-contiguous arrays");
-    if (L < 1 || av->dimensions[0] != ni + 1 || aw->dimensions[0] != L + 1 || aw->dimensions[1] != n_)
-      throw py::value_error("W, V: expected shapes (L+1, nv) and (5 nv + 1, L)");
+    if (av->dimensions[0] != ni + 1 || L < 1) bad_value("V: expected shape " + want_v + ", got " + shape_str(av));
+    double *Vp = out_data(V, ni + 1, L, "V");
+    double *Wp = out_data(W, L + 1, n_, "W");
     nn_ = true;
     L_ = L;
     Wref_ = py::reinterpret_borrow<py::object>(W);
     Vref_ = py::reinterpret_borrow<py::object>(V);
-    Wp_ = reinterpret_cast<double *>(aw->data);
-    Vp_ = reinterpret_cast<double *>(av->data);
+    Wp_ = Wp;
+    Vp_ = Vp;
     Fw_ = gain_w;
     Gv_ = gain_v;
     kn_ = kappa;
@@ -480,17 +650,36 @@ class AdaptiveKernel {
   // weights `w` in place; returns A_NONFINITE | A_SATURATED flags (rows: contract::ROW_*).
   int step(py::handle q, py::handle dq, py::handle q_d, py::handle dq_d, py::handle ddq_d, double dt,
            py::handle w, py::handle out) {
-    q_ = vec(q, n_, "q");
-    dq_ = vec(dq, n_, "dq");
-    qd_ = vec(q_d, n_, "q_d");
-    dqd_ = vec(dq_d, n_, "dq_d");
-    ddqd_ = vec(ddq_d, n_, "ddq_d");
-    auto W = out_vec(w, nw_, "weights");
-    auto O = out_rows(out, rows(), n_, "out");
-    return compute(dt, W, O);
+    const In iq = vec(q, n_, "q"), idq = vec(dq, n_, "dq"), iqd = vec(q_d, n_, "q_d"), idqd = vec(dq_d, n_, "dq_d"),
+             iddqd = vec(ddq_d, n_, "ddq_d");
+    Outputs o = outputs(dt, w, out);
+    iq.into(q_);
+    idq.into(dq_);
+    iqd.into(qd_);
+    idqd.into(dqd_);
+    iddqd.into(ddqd_);
+    return compute(dt, o.w, o.out);
   }
 
-  // the same from vectors already in the kernel (the Cartesian step: q_d = q + e_θ from guidance)
+  // The checked outputs of a step: dt finite > 0, the weights (nw,) and `out` (rows, nv), both
+  // writable, aligned and C-contiguous, and the learned subnet's arrays W, V still of their
+  // shapes and layout (the caller owns them: checked at every step, their pointers refreshed).
+  struct Outputs {
+    MVMap w;
+    Eigen::Map<RowMat> out;
+  };
+  Outputs outputs(double dt, py::handle w, py::handle out) {
+    check_positive(dt, "dt");
+    Outputs o{out_vec(w, nw_, "weights"), out_rows(out, rows(), n_, "out")};
+    if (nn_) {
+      Vp_ = out_data(Vref_, 5 * n_ + 1, L_, "V (the learned subnet's, given to set_nn)");
+      Wp_ = out_data(Wref_, L_ + 1, n_, "W (the learned subnet's, given to set_nn)");
+    }
+    return o;
+  }
+
+  // the same from vectors already in the kernel (the Cartesian step: q_d = q + e_θ from
+  // guidance), with outputs checked by outputs()
   int step_from(const VectorXd &q, const VectorXd &dq, const VectorXd &q_d, const VectorXd &dq_d,
                 const VectorXd &ddq_d, double dt, MVMap &W, Eigen::Map<RowMat> &O) {
     q_ = q;
@@ -688,7 +877,11 @@ class AdaptiveKernel {
 
 // ---------------------------------------------------------------------------------------------
 // Jacobian guidance (control/core/guidance.py: JacobianGuidance.update, "log" orientation error,
-// every model joint solved)
+// every model joint solved).  Checked: the model spec (its frame: the tool), the weighting and
+// limit-mode codes, W (k × 6, k ≥ 1) or K (6) for the weighting that uses it, ε, λ_max and the
+// reach tolerance finite > 0, the horizon finite ≥ 0, the limit band (nv) each; each update: q,
+// q̇ (nv,), the sample p, v, ω, a, ω̇ (3,) and R (3, 3), and the outputs X (writable (nv, X_COLS)),
+// e_x (writable (6,)), info (writable (INFO_SIZE,)).
 // ---------------------------------------------------------------------------------------------
 
 class GuidanceKernel {
@@ -704,11 +897,18 @@ class GuidanceKernel {
     check_size(lo_.size(), n_, "lo");
     check_size(hi_.size(), n_, "hi");
     if (weighting_ != WEIGHTING_NONE && weighting_ != WEIGHTING_MATRIX && weighting_ != WEIGHTING_ERROR_ONLY)
-      throw py::value_error("unknown weighting code " + std::to_string(weighting_));
+      bad_value("weighting: unknown code " + std::to_string(weighting_) + " (expected WEIGHTING_NONE, _MATRIX or "
+                "_ERROR_ONLY)");
     if (limit_mode_ != LIMITS_OFF && limit_mode_ != LIMITS_CLAMP && limit_mode_ != LIMITS_REDIRECT)
-      throw py::value_error("unknown limit mode code " + std::to_string(limit_mode_));
+      bad_value("limit_mode: unknown code " + std::to_string(limit_mode_) + " (expected LIMITS_OFF, _CLAMP or "
+                "_REDIRECT)");
+    check_positive(eps_, "epsilon");
+    check_positive(lmax_, "lambda_max");
+    check_non_negative(h_, "horizon");
+    check_positive(tol_, "reach_tolerance");
     k_ = weighting_ == WEIGHTING_MATRIX ? W_.rows() : 6;
-    if (weighting_ == WEIGHTING_MATRIX) check_size(W_.cols(), 6, "W columns");
+    if (weighting_ == WEIGHTING_MATRIX && (W_.rows() < 1 || W_.cols() != 6))
+      bad_value("W: expected shape (k, 6) with k >= 1 task rows, got " + shape_str(W_.rows(), W_.cols()));
     if (weighting_ == WEIGHTING_ERROR_ONLY) check_size(K_.size(), 6, "K");
     tall_ = k_ > n_;
     const Eigen::Index g = tall_ ? n_ : k_;
@@ -732,16 +932,26 @@ class GuidanceKernel {
   // Writes X = [e_θ, q̇_d, q̈_d, limited] (n × X_COLS; limited: 1.0 for a joint clamped at its
   // limits, else 0.0), the task error e_x (6) and info = [σ_min, λ, √det G, residual]
   // (INFO_SIZE, indices INFO_*); returns the status bits | G_NONFINITE | G_REDIRECT (with either
-  // of the last two, X and info are not written).
+  // of the last two, X is not written; with G_NONFINITE neither are e_x and info).
   int update(py::handle q, py::handle dq, py::handle p_d, py::handle R_d, py::handle v_d, py::handle w_d,
              py::handle a_d, py::handle dw_d, py::handle X, py::handle e_x, py::handle info) {
-    q_ = vec(q, n_, "q");
-    dq_ = vec(dq, n_, "dq");
+    const In iq = vec(q, n_, "q"), idq = vec(dq, n_, "dq"), ip = vec(p_d, 3, "sample.p"), iR = mat3(R_d, "sample.R"),
+             iv = vec(v_d, 3, "sample.v"), iw = vec(w_d, 3, "sample.w"), ia = vec(a_d, 3, "sample.a"),
+             idw = vec(dw_d, 3, "sample.dw");
     auto Xo = out_rows(X, n_, X_COLS, "X");
     auto eo = out_vec(e_x, 6, "e_x");
     auto io = out_vec(info, INFO_SIZE, "info");
-    return compute(vec(p_d, 3, "sample.p"), mat3(R_d, "sample.R"), vec(v_d, 3, "sample.v"),
-                   vec(w_d, 3, "sample.w"), vec(a_d, 3, "sample.a"), vec(dw_d, 3, "sample.dw"), Xo, eo, io);
+    iq.into(q_);
+    idq.into(dq_);
+    ip.into3(s_[0]);
+    iv.into3(s_[1]);
+    iw.into3(s_[2]);
+    ia.into3(s_[3]);
+    idw.into3(s_[4]);
+    iR.into(Rd_);
+    const auto v3 = [](const Eigen::Vector3d &x) { return VMap(x.data(), 3, Eigen::InnerStride<>(1)); };
+    return compute(v3(s_[0]), M3Map(Rd_.data(), 3, 3, Eigen::Stride<Eigen::Dynamic, Eigen::Dynamic>(3, 1)),
+                   v3(s_[1]), v3(s_[2]), v3(s_[3]), v3(s_[4]), Xo, eo, io);
   }
 
   Eigen::Index nv() const { return n_; }
@@ -880,20 +1090,27 @@ class GuidanceKernel {
   Eigen::SelfAdjointEigenSolver<MatrixXd> es_;
   Eigen::LLT<MatrixXd> llt_;
   VectorXd a0_, res_, q_, dq_, lim_;
+  Eigen::Vector3d s_[5];  // the sample's p, v, ω, a, ω̇ of the update
+  RowMat3 Rd_;            // and its R
 };
 
 // ---------------------------------------------------------------------------------------------
 // Plant integration (control/sim/plants/pinocchio.py: PinocchioPlant's integrator, q ∈ ℝⁿ, no
 // external wrenches), with the friction law of control/sim/plants/friction.py: the smoothed
-// Coulomb (or Stribeck) level and its linearly-implicit treatment (FrictionLaw.implicit_terms)
+// Coulomb (or Stribeck) level and its linearly-implicit treatment (FrictionLaw.implicit_terms).
+// Checked: the model spec, the width finite > 0, max_newton ≥ 1; set_truth: the dynamic
+// parameters (njoints − 1, INERTIA_SIZE), d, f and the armature (nv) each, before any is applied;
+// set_stribeck: the ratio finite, v_s finite > 0; advance: q, q̇, q̈, τ (nv,), the outputs
+// (writable (nv,) each), 0 ≤ n ≤ MAX_SUBSTEPS, h finite > 0.
 // ---------------------------------------------------------------------------------------------
 
 class PlantKernel {
  public:
   PlantKernel(const Spec &model, double width, int max_newton)
-      : model_(build(model).model), data_(model_), n_(model_.nv), w_(width), iw_(1.0 / width),
+      : model_(build(model).model), data_(model_), n_(model_.nv), w_(check_width(width)), iw_(1.0 / width),
         max_newton_(max_newton) {
-    if (model_.nq != model_.nv) throw py::value_error("the plant kernel needs nq == nv");
+    if (model_.nq != model_.nv) bad_value("the plant kernel needs nq == nv");
+    if (max_newton_ < 1) bad_value("max_newton: expected an integer >= 1, got " + std::to_string(max_newton_));
     for (VectorXd *v : {&qm_, &vm_, &v_, &a_, &vn_, &te_, &vk_, &t_, &s2_, &d_, &f_, &fw_, &arm0_, &q0_, &q1_,
                         &tau_})
       v->setZero(n_);
@@ -901,15 +1118,16 @@ class PlantKernel {
 
   // the true dynamics changed (payload, friction scale): new inertias, d, f, nominal armature
   void set_truth(const RowMat &inertias, const CVec &damping, const CVec &friction, const CVec &armature) {
-    if (inertias.rows() != model_.njoints - 1 || inertias.cols() != 10)
-      throw py::value_error("set_truth: expected (njoints - 1, 10) dynamic parameters");
+    if (inertias.rows() != model_.njoints - 1 || inertias.cols() != INERTIA_SIZE)
+      bad_value("inertias: expected shape " + shape_str(model_.njoints - 1, INERTIA_SIZE) +
+                " (the dynamic parameters of each body), got " + shape_str(inertias.rows(), inertias.cols()));
+    check_size(damping.size(), n_, "damping");
+    check_size(friction.size(), n_, "friction");
+    check_size(armature.size(), n_, "armature");
     for (pinocchio::JointIndex j = 1; j < static_cast<pinocchio::JointIndex>(model_.njoints); ++j) {
       const pinocchio::Inertia::Vector10 pi = inertias.row(static_cast<Eigen::Index>(j) - 1).transpose();
       model_.inertias[j] = pinocchio::Inertia::FromDynamicParameters(pi);
     }
-    check_size(damping.size(), n_, "damping");
-    check_size(friction.size(), n_, "friction");
-    check_size(armature.size(), n_, "armature");
     d_ = damping;
     f_ = friction;
     arm0_ = armature;
@@ -922,6 +1140,8 @@ class PlantKernel {
   // the Stribeck law (PinocchioPlant(friction="stribeck")): Coulomb level
   // g(q̇) = f + (ratio·f − f) exp(−(q̇/v_s)²), evaluated at each substep's start velocity
   void set_stribeck(double ratio, double vs) {
+    check_finite(ratio, "ratio");
+    check_positive(vs, "vs");
     stribeck_ = true;
     ratio_ = ratio;
     ivs_ = 1.0 / vs;
@@ -932,13 +1152,18 @@ class PlantKernel {
   // q_out, v_out, a_out; returns P_NONFINITE if it is not finite (the caller keeps the old state).
   int advance(py::handle q, py::handle v, py::handle a, py::handle tau, int n, double h, py::handle q_out,
               py::handle v_out, py::handle a_out) {
-    q0_ = vec(q, n_, "q");
-    v_ = vec(v, n_, "v");
-    a_ = vec(a, n_, "a");
-    tau_ = vec(tau, n_, "tau");
+    if (n < 0 || n > MAX_SUBSTEPS)
+      bad_value("n: expected a number of substeps in [0, " + std::to_string(MAX_SUBSTEPS) + "], got " +
+                std::to_string(n));
+    check_positive(h, "h");
+    const In iq = vec(q, n_, "q"), iv = vec(v, n_, "v"), ia = vec(a, n_, "a"), itau = vec(tau, n_, "tau");
     auto qo = out_vec(q_out, n_, "q_out");
     auto vo = out_vec(v_out, n_, "v_out");
     auto ao = out_vec(a_out, n_, "a_out");
+    iq.into(q0_);
+    iv.into(v_);
+    ia.into(a_);
+    itau.into(tau_);
     integrate(n, h);
     qo = q1_;
     vo = v_;
@@ -947,6 +1172,11 @@ class PlantKernel {
   }
 
  private:
+  static double check_width(double width) {
+    check_positive(width, "width");
+    return width;
+  }
+
   void integrate(int n, double h) {
     const VectorXd &tau = tau_;
     if (h != h_coef_) coefficients(h);
@@ -1047,10 +1277,17 @@ class PlantKernel {
 // joints: which joints were limited is column X_LIMITED of X, not a bit of the flags).
 // ---------------------------------------------------------------------------------------------
 
-int cartesian_step(GuidanceKernel &g, AdaptiveKernel &c, py::handle q, py::handle dq, py::handle p_d, py::handle R_d,
-                   py::handle v_d, py::handle w_d, py::handle a_d, py::handle dw_d, double dt, py::handle weights,
-                   py::handle X, py::handle e_x, py::handle info, py::handle out) {
-  if (g.nv() != c.nv()) throw py::value_error("guidance and controller have different joint counts");
+// Checked: both kernels constructed, the same joint count, and everything each half checks (the
+// controller's outputs first: nothing is written unless every argument is good).
+int cartesian_step(py::handle guidance, py::handle controller, py::handle q, py::handle dq, py::handle p_d,
+                   py::handle R_d, py::handle v_d, py::handle w_d, py::handle a_d, py::handle dw_d, double dt,
+                   py::handle weights, py::handle X, py::handle e_x, py::handle info, py::handle out) {
+  GuidanceKernel &g = constructed<GuidanceKernel>(guidance, "GuidanceKernel");
+  AdaptiveKernel &c = constructed<AdaptiveKernel>(controller, "AdaptiveKernel");
+  if (g.nv() != c.nv())
+    bad_value("controller: expected " + std::to_string(g.nv()) + " joints (the guidance's), got " +
+              std::to_string(c.nv()));
+  AdaptiveKernel::Outputs o = c.outputs(dt, weights, out);
   const int gflags = g.update(q, dq, p_d, R_d, v_d, w_d, a_d, dw_d, X, e_x, info);
   if (gflags & (G_NONFINITE | G_REDIRECT)) return gflags;  // the caller takes over
   const MatrixXd &Xg = g.x();
@@ -1058,9 +1295,18 @@ int cartesian_step(GuidanceKernel &g, AdaptiveKernel &c, py::handle q, py::handl
   qd = g.q() + Xg.col(0);
   dqd = Xg.col(1);
   ddqd = Xg.col(2);
-  auto W = out_vec(weights, c.nw(), "weights");
-  auto O = out_rows(out, c.rows(), c.nv(), "out");
-  return gflags | (c.step_from(g.q(), g.dq(), qd, dqd, ddqd, dt, W, O) << STEP_CONTROLLER_SHIFT);
+  return gflags | (c.step_from(g.q(), g.dq(), qd, dqd, ddqd, dt, o.w, o.out) << STEP_CONTROLLER_SHIFT);
+}
+
+// a member function bound with its `self` checked by constructed<T> (a TypeError, not a crash,
+// for an object that is not a constructed kernel)
+template <class T, class R, class... A>
+auto checked(R (T::*f)(A...), const char *cls) {
+  return [f, cls](py::handle self, A... a) -> R { return (constructed<T>(self, cls).*f)(std::forward<A>(a)...); };
+}
+template <class T, class R, class... A>
+auto checked(R (T::*f)(A...) const, const char *cls) {
+  return [f, cls](py::handle self, A... a) -> R { return (constructed<T>(self, cls).*f)(std::forward<A>(a)...); };
 }
 
 }  // namespace
@@ -1071,20 +1317,20 @@ PYBIND11_MODULE(_ext, m) {
   py::class_<AdaptiveKernel>(m, "AdaptiveKernel")
       .def(py::init<const Spec &, const Spec &, bool, bool, double, double, double, double, bool, bool, bool,
                     const VectorXd &, const VectorXd &, const VectorXd &, const VectorXd &>())
-      .def_property_readonly("rows", &AdaptiveKernel::rows)
-      .def("set_nn", &AdaptiveKernel::set_nn)
-      .def("step", &AdaptiveKernel::step);
+      .def_property_readonly("rows", checked(&AdaptiveKernel::rows, "AdaptiveKernel"))
+      .def("set_nn", checked(&AdaptiveKernel::set_nn, "AdaptiveKernel"))
+      .def("step", checked(&AdaptiveKernel::step, "AdaptiveKernel"));
   py::class_<GuidanceKernel>(m, "GuidanceKernel")
       .def(py::init<const Spec &, int, const RowMat &, const VectorXd &, double, double, int, double, const VectorXd &,
                     const VectorXd &, double>())
-      .def("update", &GuidanceKernel::update)
-      .def("last_pose", &GuidanceKernel::last_pose)
-      .def("last_jacobian", &GuidanceKernel::last_jacobian);
+      .def("update", checked(&GuidanceKernel::update, "GuidanceKernel"))
+      .def("last_pose", checked(&GuidanceKernel::last_pose, "GuidanceKernel"))
+      .def("last_jacobian", checked(&GuidanceKernel::last_jacobian, "GuidanceKernel"));
   py::class_<PlantKernel>(m, "PlantKernel")
       .def(py::init<const Spec &, double, int>())
-      .def("set_truth", &PlantKernel::set_truth)
-      .def("set_stribeck", &PlantKernel::set_stribeck)
-      .def("advance", &PlantKernel::advance);
+      .def("set_truth", checked(&PlantKernel::set_truth, "PlantKernel"))
+      .def("set_stribeck", checked(&PlantKernel::set_stribeck, "PlantKernel"))
+      .def("advance", checked(&PlantKernel::advance, "PlantKernel"));
   m.def("cartesian_step", &cartesian_step, "guidance update + adaptive torque in one call (control.core.loop)");
   // the contract (namespace contract): every integer by name, their names, the joint type codes
   py::list names;
