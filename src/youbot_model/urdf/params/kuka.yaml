@@ -1,5 +1,5 @@
 # youBot parameters, params:=kuka.  SI units: m, rad, kg, kg*m^2, N*m, N*m*s/rad.
-# Every number below is taken from ../shared/reference/youbot_kuka_params.json, which records
+# Every number below is taken from tests/data/youbot_kuka_params.json, which records
 # the published values of mas-group/youbot_description (GPLv3; only the numbers are used, no file
 # of it is copied) and of the KUKA youBot manual.  tests/test_model.py checks them against that file.
 name: kuka

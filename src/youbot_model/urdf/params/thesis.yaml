@@ -1,6 +1,6 @@
-# youBot parameters, params:=thesis: the thesis' own estimates (../shared/seed, Chapter 3), in SI.
+# youBot parameters, params:=thesis: the thesis' own estimates (Chapter 3), in SI.
 # The thesis gives millimetres and kg*mm^2; they are converted here, once (1 mm = 1e-3 m,
-# 1 kg*mm^2 = 1e-6 kg*m^2).  Numbers are those of ../shared/reference/thesis_tables.json.
+# 1 kg*mm^2 = 1e-6 kg*m^2).  Numbers are those of tests/data/thesis_tables.json.
 #
 # Frame: base_link is the thesis' "mobile platform frame" (x fore, y left, z up, origin at the base
 # centre).  At the candle pose every arm link frame is parallel to it ("manipulator zero position
