@@ -44,7 +44,9 @@ def test_true_parameters_give_the_slotine_li_torque(model, structure, record):
         M = dy.mass_matrix(model, data, q)
         C = dy.coriolis_matrix(model, data, q, dq)
         g = dy.gravity(model, data, q)
-        expected = M @ (ddq_d + lam * de) + C @ (dq_d + lam * e) + g + ctrl.gains.kv * M @ r
+        # K_v = k M + c·diag(d), c = 0.25 on the model's viscous coefficients d (control.core.arm_gains)
+        expected = (M @ (ddq_d + lam * de) + C @ (dq_d + lam * e) + g + ctrl.gains.kv * M @ r
+                    + 0.25 * model.damping * r)
         assert np.allclose(tau, expected, rtol=0, atol=1e-11 * max(1.0, np.abs(expected).max()))
         sub = ctrl.info.subnets
         if not record:
@@ -247,12 +249,13 @@ def test_constant_joint_gains_are_tuned_once_at_the_first_step():
     q0, q1 = ym.POSES["capture_start"], ym.POSES["candle"]
     M0 = dy.mass_matrix(model, model.createData(), q0)
     M1 = dy.mass_matrix(model, model.createData(), q1)
+    Kd = np.diag(0.25 * model.damping)  # the damping part of K_v: c = 0.25 on the viscous coefficients
     _, K = ctrl.feedback_matrices(q1)  # a query does not tune
-    np.testing.assert_allclose(K, ctrl.gains.kv * np.diag(np.diag(M1)))
+    np.testing.assert_allclose(K, ctrl.gains.kv * np.diag(np.diag(M1)) + Kd)
     z = np.zeros(model.nv)
     ctrl.torque(q0, z, q0, z, z, 1e-3)  # the first step tunes at q0 ...
     _, K = ctrl.feedback_matrices(q1)  # ... and the gains stay there
-    np.testing.assert_allclose(K, ctrl.gains.kv * np.diag(np.diag(M0)))
+    np.testing.assert_allclose(K, ctrl.gains.kv * np.diag(np.diag(M0)) + Kd)
     ctrl.reset()
     _, K = ctrl.feedback_matrices(q1)
-    np.testing.assert_allclose(K, ctrl.gains.kv * np.diag(np.diag(M1)))
+    np.testing.assert_allclose(K, ctrl.gains.kv * np.diag(np.diag(M1)) + Kd)

@@ -322,8 +322,10 @@ def _one_mode(lam, k, period, sigma_q, sigma_dq):
 def test_noise_propagation_reduces_to_one_mode_with_a_correct_model(robot):
     """With believed = truth (P = I) the coupled loop is n copies of the decoupled mode: σ_e and
     the position-error ℓ1 gain on every joint are the one-mode values computed here (and σ_e =
-    ‖g‖₂·√((λk σ_q)² + ((λ+k) σ_q̇)²), the closed form the tool's first derivation used)."""
-    model = robot.model
+    ‖g‖₂·√((λk σ_q)² + ((λ+k) σ_q̇)²), the closed form the tool's first derivation used).  The
+    arm without viscous friction and no damping part of the feedback: the one mode is then exact."""
+    model = robot.model.copy()
+    model.damping[:] = 0.0
     Q = scenarios.moderate_reference(model).sample_many(np.arange(0.0, 1.0, T)).q
     sq, sdq, w = 2e-5, 1e-2, 65.0
     sig, l1, rho = F.noise_propagation(model, model, Q, w, w, T, sq, sdq, every=100)
@@ -335,19 +337,52 @@ def test_noise_propagation_reduces_to_one_mode_with_a_correct_model(robot):
     assert rho == pytest.approx(float(np.abs(np.linalg.eigvals(A)).max()), rel=1e-9)
 
 
-def test_noise_bound_is_not_below_the_decoupled_one(matrix):
-    """The fresh primary noise row: its bound (the coupled loop with P = M⁻¹M̂) is at least the
-    decoupled one computed here with the same noise — one encoder tick 2π/(4000·71) rad, the
-    velocity noise √2σ/T of a two-sample difference, quantisation one tick — the same gains
-    (the row's ω) and the same e_ref: e_ref + 5σ_e + λk‖g‖₁·Δ/2."""
+def test_noise_propagation_with_friction_matches_a_simulated_sampled_loop(robot):
+    """With the plant's viscous friction and the damping part of the feedback, the stationary σ_e
+    of noise_propagation (a Lyapunov equation) against the sample standard deviation of the same
+    linear loop simulated with random noise: A, B built independently here from scipy's expm."""
+    import scipy.linalg
+
+    model = robot.model
+    q = scenarios.moderate_reference(model).sample(0.0).q
+    Q = q[None, :]
+    sq, sdq, w, g = 2e-5, 1e-2, 65.0, 0.25 * model.damping
+    sig, _, rho = F.noise_propagation(model, model, Q, w, w, T, sq, sdq, every=1, damping_gain=g)
+    n = model.nv
+    M = ym.dynamics.mass_matrix(model, model.createData(), q)
+    Minv = np.linalg.inv(M)
+    C = np.zeros((3 * n, 3 * n))
+    C[:n, n:2 * n], C[n:2 * n, n:2 * n], C[n:2 * n, 2 * n:] = np.eye(n), -Minv @ np.diag(model.damping), Minv
+    E = scipy.linalg.expm(C * T)
+    Ad, Bd = E[:2 * n, :2 * n], E[:2 * n, 2 * n:]
+    Fb = np.hstack([w * w * M + w * np.diag(g), 2 * w * M + np.diag(g)])
+    A = Ad - Bd @ Fb
+    assert rho == pytest.approx(float(np.abs(np.linalg.eigvals(A)).max()), rel=1e-9)
+    rng = np.random.default_rng(0)
+    x, es = np.zeros(2 * n), []
+    for k in range(60000):
+        noise = np.r_[rng.normal(0, sq, n), rng.normal(0, sdq, n)]
+        x = A @ x + Bd @ Fb @ noise
+        if k > 2000:
+            es.append(x[:n].copy())
+    np.testing.assert_allclose(np.std(es, axis=0), sig, rtol=0.05)  # 58k correlated samples: ~2 %
+
+
+def test_noise_bound_is_near_the_decoupled_one(matrix):
+    """The fresh primary noise row: its bound (the coupled loop with P = M⁻¹M̂, the arm's viscous
+    friction and the feedback's damping part) is close to the decoupled frictionless one computed
+    here with the same noise — one encoder tick 2π/(4000·71) rad, the velocity noise √2σ/T of a
+    two-sample difference, quantisation one tick — the same gains (the row's ω) and the same
+    e_ref: e_ref + 5σ_e + λk‖g‖₁·Δ/2.  The coupling raises it, the friction lowers it (it damps
+    the noise), so neither bounds the other; the coupled σ_e itself is checked against a
+    simulation of the same loop in test_noise_propagation_with_friction_matches_a_simulated_sampled_loop."""
     r = matrix["noise"]
     tick = 2 * math.pi / (4000 * 71)
     assert F.MATRICES["primary"].noise == pytest.approx((tick, tick), rel=1e-12)
     w = r["bandwidth"]
     _, sigma1, l1_one = _one_mode(w, w, T, tick, math.sqrt(2) * tick / T)
     decoupled = r["e_ref"] + F.SIGMAS * sigma1 + l1_one * tick / 2
-    assert r["bound"] >= decoupled, (r["bound"], decoupled)
-    assert r["bound"] < decoupled * 1.5  # the coupling adds little (docs/results/faults.md: 7.9e-5 → 8.5e-5)
+    assert decoupled / 1.5 < r["bound"] < decoupled * 1.5, (r["bound"], decoupled)
     assert "coupled sampled loop" in r["reason"] and "not bounded" in r["reason"]
 
 

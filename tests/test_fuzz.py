@@ -378,8 +378,9 @@ def _controller_cases(model_seed, cases):
         e, de = q_d - q, dq_d - dq
         r, dq_r, ddq_r = lam * e + de, dq_d + lam * e, ddq_d + lam * de
         Mddq, Cdq, g, M, scale = _reference_terms(model, ref, q, dq, dq_r, ddq_r)
-        feedback = k * (M @ r)  # K_v r, K_v = k M(q) [N·m]
-        tol = REG_RTOL * (scale + k * np.abs(M) @ np.abs(r))
+        d = 0.25 * np.maximum(model.damping, 0.0) * r  # the damping part c·D r, c = 0.25 [N·m]
+        feedback = k * (M @ r) + d  # K_v r, K_v = k M(q) + c·diag(D) [N·m]
+        tol = REG_RTOL * (scale + k * np.abs(M) @ np.abs(r) + np.abs(d))
         for (fast, rec), ctrl in ctrls.items():
             tau = ctrl.torque(q, dq, q_d, dq_d, ddq_d, 1e-3)
             info = ctrl.info

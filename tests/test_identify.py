@@ -299,10 +299,12 @@ def test_csv_with_ros_names_and_no_velocities(logs, model, base, tmp_path):
 
 def test_closed_loop_simulation_log(model, base, tmp_path):
     """Our log.npz as `youbot simulate frantic --out DIR` writes it (the nominal plant under the
-    adaptive controller): no added noise, but the controller's torque ripple."""
+    adaptive controller): no added noise, but the controller's torque ripple.  30 s: the first
+    seconds, while the weights adapt, bias the wrist's viscous estimate (measured: 14 % after
+    12 s, 9.7 % after 20 s, 7.5 % after 30 s)."""
     from control.experiments.scenarios import run_scenario
 
-    run_scenario("frantic", duration=12.0, out=tmp_path)
+    run_scenario("frantic", duration=30.0, out=tmp_path)
     res = idf.identify(tmp_path, model, base=base)  # the folder holding log.npz
     assert res.source.endswith("log.npz")
     x_true = _true_x(base, model)

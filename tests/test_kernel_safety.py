@@ -7,7 +7,7 @@ section "Argument checks").  Two tests:
 1. The fuzz (hypothesis, ``derandomize=True``, no database): random serial chains of 1–12
    revolute / prismatic joints (aligned and unaligned axes, random placements and inertias)
    built with Pinocchio's API, their three kernels, and every entry point (the constructors,
-   ``AdaptiveKernel.rows / set_nn / step``, ``GuidanceKernel.update / last_pose /
+   ``AdaptiveKernel.rows / set_nn / set_damping_gain / step``, ``GuidanceKernel.update / last_pose /
    last_jacobian``, ``PlantKernel.set_truth / set_stribeck / advance``, ``cartesian_step``,
    :func:`~control.core.fastpath.model_spec`) called with one argument made wrong: wrong lengths
    and dimensions, other dtypes and byte orders, non-contiguous, reversed, unaligned, read-only
@@ -544,6 +544,30 @@ class World:
 
         self.twin("AdaptiveKernel.set_nn", build)
 
+    def probe_damping(self, rng):
+        """``set_damping_gain(kd)``: kd (n,) finite and >= 0, any layout pybind11 converts; a
+        wrong length, a non-finite or a negative entry is refused naming "damping gain"."""
+        seed, kind, negative = int(rng.integers(2**63)), str(rng.choice(_ARRAY_KINDS)), rng.random() < 0.2
+
+        def build(side: Side):
+            r = np.random.default_rng(seed)
+            good = r.uniform(0.0, 2.0, self.n)
+            if negative:
+                good[int(r.integers(self.n))] = -r.uniform(1e-9, 1.0)
+            a = array_variant(r, good, kind)
+            converted = isinstance(a, np.ndarray) and a.ndim == 1 and a.dtype.kind == "f"
+            if negative:
+                must: bool | None = True if kind == "good" else None
+            elif kind == "good":
+                must = False
+            else:
+                bad = converted and (a.shape != good.shape or not np.isfinite(a).all())
+                must = True if bad else None
+            what = f"kd = {_describe(a)}"
+            return (lambda: side.adaptive.set_damping_gain(a)), [side.weights], must, None, what
+
+        self.twin("AdaptiveKernel.set_damping_gain", build)
+
     def probe_nn_arrays(self, rng):
         """The subnet's W, V (the caller's arrays, kept by the kernel) changed under it: reshaped
         in place, made read-only, or reallocated by ``resize(refcheck=False)`` (on both twins):
@@ -767,6 +791,7 @@ PROBES = (
     + ["advance"] * 3
     + ["cartesian"] * 3
     + ["set_nn"] * 2
+    + ["damping"] * 2
     + ["nn_arrays", "truth", "stribeck", "views", "model_spec"]
     + ["constructor"] * 3
     + ["unconstructed"] * 2
@@ -821,7 +846,8 @@ def _check_fuzz_output(proc: subprocess.CompletedProcess) -> dict:
     assert summary["calls"] >= 10 * FUZZ_EXAMPLES, summary  # every example made its calls
     entries = summary["entries"]
     for entry in ("AdaptiveKernel.step", "GuidanceKernel.update", "PlantKernel.advance", "cartesian_step",
-                  "AdaptiveKernel.set_nn", "PlantKernel.set_truth", "AdaptiveKernel()", "GuidanceKernel()",
+                  "AdaptiveKernel.set_nn", "AdaptiveKernel.set_damping_gain", "PlantKernel.set_truth",
+                  "AdaptiveKernel()", "GuidanceKernel()",
                   "PlantKernel()"):  # fmt: skip
         assert (
             entries.get(entry, {}).get("ok", 0) > 0 and sum(entries[entry].values()) > entries[entry]["ok"]

@@ -218,16 +218,17 @@ def test_growth_fit_recovers_a_quadratic_and_its_slope():
         growth_fit([5, 5, 6], [1.0, 2.0, 3.0])
 
 
-def test_bench_scaling_quick_has_the_five_joint_counts(tmp_path, capsys):
+def test_bench_scaling_quick_has_the_five_joint_counts_and_every_arm(tmp_path, capsys):
     js = tmp_path / "scaling.json"
     code, out, err = _cli(capsys, "bench", "--scaling", "--quick", "--json", str(js))
     assert code == 0, err
     rows = [line.split() for line in out.splitlines() if line[:6].strip().isdigit()]
-    assert [int(r[0]) for r in rows] == [5, 6, 7, 8, 10]
+    assert [int(r[0]) for r in rows] == [5, 6, 6, 7, 7, 8, 10]
     assert "NOT a measurement" in out and "log-log slope" in out
     doc = json.loads(js.read_text())
-    assert [m["joints"] for m in doc["models"]] == [5, 6, 7, 8, 10]
-    assert [m["robot"] for m in doc["models"]] == ["youbot", "ur5", "xarm7", "youbot", "xarm7"]
+    assert [m["joints"] for m in doc["models"]] == [5, 6, 6, 7, 7, 8, 10]
+    assert [m["robot"] for m in doc["models"]] == ["youbot", "ur5", "so100", "panda", "xarm7", "youbot",
+                                                   "xarm7"]
     for m in doc["models"]:
         q = m["quantities"]
         assert set(q) == {"control_step", "control_step_composed", "floor", "kinematics", "regressor", "rnea"}

@@ -272,7 +272,8 @@ def test_scenarios_on_another_arm():
         run_scenario("circle90", robot="ur5")
     with pytest.raises(OptionError, match="youBot only"):
         run_scenario("kinematic-circle", robot="panda")
-    with pytest.raises(OptionError, match="nq = 4"):
+    # continuous joints run (tests/test_continuous.py); this URDF has no effort limits: refused, named
+    with pytest.raises(OptionError, match="effort_limit: expected positive limits"):
         run_scenario("frantic", robot="double_pendulum_continuous", duration=0.1, progress=False)
     # "youbot" is the youBot's own run, number for number
     a = run_scenario("frantic", duration=0.1, progress=False).metrics

@@ -369,6 +369,24 @@ def test_excitation_q0_on_the_margin_does_not_move_that_joint():
     assert np.ptp(s.q[:, 1]) > 0.1
 
 
+
+def test_excitation_within_a_euclidean_model_is_the_constructors():
+    import youbot_model as ym
+
+    m = ym.load("fixed").model
+    q0 = 0.5 * (m.lowerPositionLimit + m.upperPositionLimit)
+    a = Excitation.within(m, vmax=0.8, amax=2.0, period=6.0, harmonics=4, q0=q0, margin=0.15, seed=3,
+                          fade=0.5, fade_mode="warp")  # fmt: skip
+    b = Excitation(q0, m.lowerPositionLimit, m.upperPositionLimit, 0.8, 2.0, 6.0, 4, 3, 0.15, 0.5,
+                   fade_mode="warp")  # fmt: skip
+    t = np.linspace(0.0, 12.0, 1201)
+    for x, y in zip(a.sample_many(t), b.sample_many(t), strict=True):
+        np.testing.assert_array_equal(x, y)
+    for x, y in zip(a.sample(4.321), b.sample(4.321), strict=True):
+        np.testing.assert_array_equal(x, y)
+    # the default centre: the middle of each range
+    np.testing.assert_array_equal(Excitation.within(m, 0.8, 2.0).q0, q0)
+
 # ---------------------------------------------------------------- object capture
 
 

@@ -8,10 +8,20 @@ Quick start::
 
 See :func:`load` for the variants and :mod:`youbot_model.conventions` for the angle conventions;
 :func:`load_robot` loads any other serial robot (``load_robot("ur5")``, a URDF path) and
-:func:`tool_frame` names the tool frame of any model (:mod:`youbot_model.robots`).
+:func:`tool_frame` names the tool frame of any model (:mod:`youbot_model.robots`);
+:mod:`youbot_model.configuration` handles continuous joints (``nq != nv``: configuration
+differences and tangent coordinates).
 """
 
-from youbot_model import dynamics, lagrange, poe, screws
+from youbot_model import configuration, dynamics, lagrange, poe, screws
+from youbot_model.configuration import (
+    JointCoordinates,
+    angles,
+    difference,
+    integrate,
+    is_euclidean,
+    tangent_limits,
+)
 from youbot_model.conventions import (
     ARM_JOINTS,
     BASE_JOINTS,
@@ -62,6 +72,7 @@ __all__ = [
     "THESIS_SIGNS",
     "TOOL_FRAME",
     "DescriptionError",
+    "JointCoordinates",
     "LogError",
     "NonFiniteError",
     "OptionError",
@@ -72,12 +83,17 @@ __all__ = [
     "UnsupportedModelError",
     "Variant",
     "YoubotError",
+    "angles",
     "as_model",
+    "configuration",
+    "difference",
     "dynamics",
     "example_robots",
     "example_robots_dir",
     "from_thesis",
     "generate_urdf",
+    "integrate",
+    "is_euclidean",
     "lagrange",
     "load",
     "load_example_robot",
@@ -89,6 +105,7 @@ __all__ = [
     "pose",
     "robot_names",
     "screws",
+    "tangent_limits",
     "to_thesis",
     "tool_frame",
     "urdf_path",

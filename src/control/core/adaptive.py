@@ -28,49 +28,21 @@ Weight structures (``structure=``):
 * ``"subnets"``: independent weights per subnet, the thesis' four networks (Fig. 2-2), each
   updated with its own regressor.  Three times the inertial parameters and four regressor calls.
 
-Feedback: ``Λ = λ I`` and ``K_v = k M̂(q)`` shaped by the controller's initial inertia model (see
-:mod:`control.core.gains`: joint-by-joint gains go unstable in discrete time on the youBot's wrist).
+Feedback: ``Λ = λ I`` and ``K_v = k M̂(q) + c D̂`` shaped by the controller's initial inertia model
+(see :mod:`control.core.gains`: joint-by-joint gains go unstable in discrete time on the youBot's
+wrist) plus a damping part on its viscous coefficients D̂ (:mod:`control.core.arm_gains`: a joint
+whose friction dominates its inertia keeps a slow pole otherwise); ω follows from the period.
 Adaptation gains ``Γ = γ diag(s²)`` scale with the size ``s`` of each parameter
 (:func:`control.core.gains.parameter_scales`), capped so that no weight adapts faster than
 ``adaptation_time`` on the inertia it acts on (:func:`control.core.gains.adaptation_gains`: a
 friction weight of the 2e-4 kg·m² wrist would otherwise adapt in 0.1 ms and burst the loop).
 
-Learned residual subnet (thesis ch. 5, "Future Work": "a multilayer sigmoid activation network
-parallel to the established subnets"; ``nn_hidden > 0``): a two-layer network
-
-    f̂_NN(x) = Ŵᵀ σ(V̂ᵀ x̄),   x̄ = [1; (x − c) / s],   x = [q, q̇, q_d, q̇_d, q̈_d]     (thesis eq. 46)
-
-with ``L = nn_hidden`` sigmoid hidden units plus a bias unit (σ = [1; 1/(1 + e^−z)]), its torque
-added to the regressor subnets' before saturation, tuned on line with the laws of Lewis,
-Yeşildirek & Liu (1996, "Multilayer neural-net robot controller with guaranteed tracking
-performance", IEEE TNN 7(2): its weight tuning theorem, without the robustifying term)::
-
-    Ŵ̇ = F [σ̂ rᵀ − σ̂′ V̂ᵀ x̄ rᵀ − κ_NN ‖r‖ Ŵ] S,    V̂̇ = G [x̄ (σ̂′ᵀ Ŵ r)ᵀ − κ_NN ‖r‖ V̂]
-
-σ̂′ = ∂σ/∂z = [0; diag(σ(1 − σ))] (the bias row zero), F = nn_gain_w, G = nn_gain_v (scalars),
-integrated with the same dt as the other weights, from r with the saturated joints left out.
-``S = diag(M̂(q_c)) + T_d diag(d)`` (the controller's inertia at the centre of the joint ranges
-plus the model's viscous coefficients times ``T_d = nn_damping_time``: the joint's impedance
-over T_d; constant) scales each output column by what it drives, as Γ does for the regressor
-weights: with a common F the wrist (M₅₅ ≈ 2e-4 kg·m²) would otherwise learn 10³ times faster
-than the shoulder, and with S = diag M̂ alone ten times slower than its friction needs (its
-viscous term d/M₅₅ ≈ 2.6e3 s⁻¹ dominates its dynamics).  S is a constant positive diagonal
-right factor, so the paper's Lyapunov function with ``½ tr(W̃ᵀ F⁻¹ W̃ S⁻¹)`` gives the same proof
-(S = I is the paper's law).  Normalisation: c, s the centre and half-width of the joint ranges for
-q and q_d; q̇ and q̇_d as tanh(q̇ / s_v) with s_v = ``nn_velocity_scale`` = 0.05 rad/s
-(``nn_squash``; bounded, one-to-one, finest near rest, where friction changes fastest; without
-squashing q̇ / s_v, s_v defaulting to the velocity limits); q̈_d / ``nn_accel_scale`` (3 rad/s², the
-excitations' bound).  Initial weights: Ŵ = 0, V̂ ~ N(0, nn_init_std²) seeded (``nn_seed``).
+Learned residual subnet (thesis ch. 5, ``nn_hidden > 0``): a two-layer sigmoid network parallel
+to the regressor subnets, tuned on line (:mod:`control.core.residual`, its law and its bounds).
 Boundedness: the regressor and friction weights carry the e-modification term ``−κ‖r‖Ŵ`` of
 Appendix B (thesis: κ = 1e-8, too small to bound them by itself) and a box projection of every
-weight onto ``reference ± projection·s``.  The NN weights carry their own e-modification (κ_NN),
-which keeps them uniformly ultimately bounded for ``K_v,min`` large enough (the paper's bounds are
-of the form ‖r‖ ends below (κ Z_B²/4 + C₀)/K_v,min, ‖Z̃‖_F below C₃/2 + √(C₃²/4 + C₀/κ)); with
-the small ‖r‖ of a well-tuned loop it leaks slowly, so each output column of Ŵ is also projected
-onto the ball ‖Ŵ_j‖ ≤ nn_bound·τ_max,j / √(L + 1) (so |f̂_NN,j| ≤ nn_bound·τ_max,j) and V̂ onto
-‖V̂‖_F ≤ nn_v_bound: projections onto convex sets that contain the ideal weights do not increase
-W̃ᵀW̃ (the proof's condition: the ideal weights lie inside the balls).  Torques are saturated at
-the effort limits and both updates skip the joints that saturated (no wind-up).
+weight onto ``reference ± projection·s``.  Torques are saturated at the effort limits and both
+updates skip the joints that saturated (no wind-up).
 """
 
 from __future__ import annotations
@@ -82,12 +54,14 @@ import pinocchio as pin
 
 from control.core import fastpath
 from control.core.adaptive_options import STRUCTURES, SUBNETS, AdaptiveOptions
+from control.core.arm_gains import ArmGains, arm_gains, default_bandwidth
 from control.core.controller import StepInfo, TorqueController
 from control.core.gains import SHAPINGS, GainDesign, adaptation_gains, design_gains, parameter_scales
+from control.core.residual import ResidualSubnet
 from youbot_model import dynamics
 from youbot_model.exceptions import OptionError, ShapeError, UnknownNameError
 from youbot_model.models import as_model
-from youbot_model.validation import as_seed, is_integer, is_real
+from youbot_model.validation import is_real
 
 __all__ = ["STRUCTURES", "SUBNETS", "SUBNET_TORQUES", "SUBNET_TORQUES_NN", "AdaptiveController",
            "AdaptiveOptions"]  # fmt: skip
@@ -99,12 +73,15 @@ SUBNET_TORQUES = (*SUBNETS, "feedback")
 SUBNET_TORQUES_NN = (*SUBNET_TORQUES, "nn")
 
 
-class AdaptiveController(TorqueController):
+class AdaptiveController(ResidualSubnet, TorqueController):
     """The thesis' adaptive torque controller on Pinocchio's regressor.
 
     Args:
-        model: the robot's Pinocchio model (fixed or yaw base; ``nq == nv``).  Its kinematics
-            define the regressor; its inertial parameters are the *nominal* weights.
+        model: the robot's Pinocchio model or ``RobotWrapper``, any serial chain (revolute,
+            prismatic or continuous joints; ``q`` and ``q_d`` are its configurations).  Its
+            kinematics define the regressor; its inertial parameters are the *nominal* weights.
+            The gains follow from the believed model (``init``'s when it is a model) and the
+            ``period``: :mod:`control.core.arm_gains`.
         init: initial weights: ``"nominal"`` (``model``'s parameters), ``"zero"``, another
             ``pinocchio.Model`` of the same robot (e.g. with perturbed parameters), or a
             parameter vector (10 per body, Pinocchio's order).
@@ -113,7 +90,7 @@ class AdaptiveController(TorqueController):
 
     Use::
 
-        ctrl = AdaptiveController(model)                  # gains for a 1 ms loop
+        ctrl = AdaptiveController(model, period=1e-3)     # gains for a 1 ms loop, from the arm
         tau = ctrl.torque(q, dq, q_d, dq_d, ddq_d, 1e-3)  # every period
     """
 
@@ -140,19 +117,29 @@ class AdaptiveController(TorqueController):
                 raise OptionError(f"{name}: expected a finite number >= 0, got {v!r}")
         if opt.coulomb_width <= 0 or not np.isfinite(opt.coulomb_width):
             raise OptionError(f"coulomb_width: expected a positive width [rad/s], got {opt.coulomb_width!r}")
-        self.gains: GainDesign = design_gains(opt.bandwidth, opt.zeta, opt.period, shaping=opt.shaping,
-                                              model=m)  # fmt: skip
         self._gain_model, pi0 = self._initial_parameters(m, init)
-        self._gain_data = self._gain_model.createData()
-        self.pi_reference = dynamics.parameter_vector(self._gain_model)
+        self._gain_data, gm = self._gain_model.createData(), self._gain_model
+        w = default_bandwidth(opt.period) if opt.bandwidth is None else opt.bandwidth
+        self.gains: GainDesign = design_gains(w, opt.zeta, opt.period, shaping=opt.shaping, model=m)
+        self._arm_gains: ArmGains | None = None
+        self._check_damping_shaping()
+        #: (nv,) the damping part c·D̂ [N·m·s/rad] of K_v = k M̂(q) + diag(c D̂) (control.core.arm_gains)
+        self.damping_gain = opt.damping_shaping * np.maximum(np.asarray(gm.damping, dtype=np.float64), 0.0)
+        self.damping_gain.setflags(write=False)  # the compiled kernel holds its own copy
+        self.pi_reference = dynamics.parameter_vector(gm)
         s = parameter_scales(self.pi_reference)
         friction0 = (np.concatenate([m.damping, m.friction])
                      if opt.friction_init == "nominal" else np.zeros(2 * self.nv))  # fmt: skip
-        s_f = np.repeat(np.asarray(opt.friction_scale, dtype=np.float64), self.nv)
+        #: (2·nv,) sizes of the viscous [N·m·s/rad] and Coulomb [N·m] weights: the believed model's
+        #: coefficients, at least ``friction_scale``
+        floor = np.repeat(np.asarray(opt.friction_scale, dtype=np.float64), self.nv)
+        s_f = self.friction_scales = np.maximum(np.abs(np.concatenate([gm.damping, gm.friction])), floor)
         copies = 1 if opt.structure == "shared" else 3
-        self.adaptation = adaptation_gains(self._gain_model, self.pi_reference, opt.gamma,
-                                           opt.gamma_friction, opt.friction_scale, self.gains.kv,
-                                           opt.adaptation_time)  # fmt: skip
+        tau_a = 10.0 * opt.period if opt.adaptation_time is None else opt.adaptation_time
+        if not (is_real(tau_a) and tau_a > 0):
+            raise OptionError(f"adaptation_time: expected a time > 0 [s] or None, got {tau_a!r}")
+        self.adaptation = adaptation_gains(gm, self.pi_reference, opt.gamma, opt.gamma_friction, s_f,
+                                           self.gains.kv, tau_a, damping_gain=self.damping_gain)  # fmt: skip
         self._gamma = np.concatenate([np.tile(self.adaptation.inertial, copies), self.adaptation.friction])
         self._w0 = np.concatenate([np.tile(pi0, copies), friction0])
         center = np.concatenate([np.tile(self.pi_reference, copies), friction0])
@@ -164,6 +151,22 @@ class AdaptiveController(TorqueController):
         self._hot_path_setup()
 
     # ---------------------------------------------------------------- set-up
+    def _check_damping_shaping(self) -> None:
+        c = self.options.damping_shaping
+        if not (is_real(c) and 0.0 <= c < 1.0):
+            raise OptionError(f"damping_shaping: expected a number in [0, 1), got {c!r}")
+
+    @property
+    def arm_gains(self) -> ArmGains:
+        """The exact sampled-loop analysis of this controller's feedback on its believed model
+        (:func:`control.core.arm_gains.arm_gains`, one period of delay; computed once, on demand);
+        it analyses the inertia shaping (``shaping="inertia"``, the default) whatever ``shaping``."""
+        if self._arm_gains is None:
+            o = self.options
+            self._arm_gains = arm_gains(self._gain_model, o.period, self.gains.bandwidth, o.zeta,
+                                        damping_shaping=o.damping_shaping)  # fmt: skip
+        return self._arm_gains
+
     def _initial_parameters(self, model: pin.Model, init: object) -> tuple[pin.Model, np.ndarray]:
         if isinstance(init, str):
             if init == "nominal":
@@ -182,124 +185,6 @@ class AdaptiveController(TorqueController):
         if pi.shape != (n,) or not np.isfinite(pi).all():
             raise ShapeError(f"init: expected {n} finite parameters (10 per body), got shape {pi.shape}")
         return model, pi.copy()
-
-    def _nn_setup(self) -> None:
-        """Options, normalisation, output scaling and initial weights of the learned residual
-        subnet (module docstring); ``self._nn`` is False when ``nn_hidden == 0``."""
-        opt, n, L = self.options, self.nv, self.options.nn_hidden
-        if not (is_integer(L) and L >= 0):
-            raise OptionError(f"nn_hidden: expected an integer >= 0 (hidden units; 0: off), got {L!r}")
-        as_seed(opt.nn_seed, "nn_seed")
-        for name in ("nn_gain_w", "nn_gain_v", "nn_kappa", "nn_init_std", "nn_damping_time"):
-            v = getattr(opt, name)
-            if not (is_real(v) and v >= 0):
-                raise OptionError(f"{name}: expected a finite number >= 0, got {v!r}")
-        if not (is_real(opt.nn_accel_scale) and opt.nn_accel_scale > 0):
-            raise OptionError(f"nn_accel_scale: expected a positive acceleration [rad/s²], "
-                              f"got {opt.nn_accel_scale!r}")
-        for name in ("nn_velocity_scale", "nn_bound", "nn_v_bound"):
-            v = getattr(opt, name)
-            if v is not None and not (is_real(v) and v > 0):
-                raise OptionError(f"{name}: expected a positive number or None, got {v!r}")
-        if not isinstance(opt.nn_squash, (bool, np.bool_)):
-            raise OptionError(f"nn_squash: expected True or False, got {opt.nn_squash!r}")
-        self._nn, self._nn_squash = L > 0, bool(opt.nn_squash)
-        if not self._nn:
-            self.nn_W = self.nn_V = None
-            return
-        m: pin.Model = self.model
-        lo = np.asarray(m.lowerPositionLimit, dtype=np.float64)
-        hi = np.asarray(m.upperPositionLimit, dtype=np.float64)
-        finite = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
-        q_c = np.where(finite, 0.5 * (lo + hi), 0.0)
-        q_s = np.where(finite, 0.5 * (hi - lo), math.pi)  # unlimited joints: ±π
-        if opt.nn_velocity_scale is not None:
-            v_s = np.full(n, float(opt.nn_velocity_scale))
-        else:
-            vl = np.asarray(m.velocityLimit, dtype=np.float64)
-            v_s = np.where(np.isfinite(vl) & (vl > 0), vl, 1.0)
-        a_s = np.full(n, float(opt.nn_accel_scale))
-        z = np.zeros(n)
-        #: centre and scale of x = [q, q̇, q_d, q̇_d, q̈_d] [rad, rad/s, rad, rad/s, rad/s²]
-        self.nn_center = np.concatenate([q_c, z, q_c, z, z])
-        self.nn_scale = np.concatenate([q_s, v_s, q_s, v_s, a_s])
-        self._nn_inv_scale = 1.0 / self.nn_scale
-        M_c = pin.crba(self._gain_model, self._gain_data, np.clip(q_c, lo, hi) if finite.all() else q_c)
-        M_c = dynamics.symmetrised(M_c)
-        #: S = diag M̂(q_c) + T_d·diag(d) [kg·m²] (T_d = nn_damping_time [s], d the model's viscous
-        #: coefficients [N·m·s/rad]), the output scaling of the Ŵ law (module docstring)
-        damping = np.asarray(self._gain_model.damping, dtype=np.float64)
-        self.nn_output_scale = np.diag(M_c) + opt.nn_damping_time * damping
-        ni, rng = 5 * n, np.random.default_rng(opt.nn_seed)
-        self._nn_V0 = np.ascontiguousarray(opt.nn_init_std * rng.standard_normal((ni + 1, L)))
-        self._nn_W0 = np.zeros((L + 1, n))
-        #: Ŵ, V̂ (None when nn_hidden == 0): updated in place only (the compiled kernel holds them)
-        self.nn_W, self.nn_V = self._nn_W, self._nn_V = self._nn_W0.copy(), self._nn_V0.copy()
-        self._nn_w_bound = (None if opt.nn_bound is None
-                            else opt.nn_bound * self.effort_limit / math.sqrt(L + 1))  # fmt: skip
-        self._nn_xb = np.ones(ni + 1)  # x̄: entry 0 the bias, the rest written by every step
-        self._nn_sig = np.ones(L + 1)  # σ: entry 0 the bias unit, the rest written by every step
-
-    @property
-    def nn_weights(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """Copies of the learned residual subnet's weights (Ŵ (L+1, nv) [N·m], V̂ (5nv+1, L)),
-        row 0 of each the bias; None when ``nn_hidden == 0``."""
-        if not self._nn:
-            return None
-        return self._nn_W.copy(), self._nn_V.copy()
-
-    def nn_input(self, q, dq, q_d, dq_d, ddq_d) -> np.ndarray:
-        """x̄ = [1; (x − c)/s] for x = [q, q̇, q_d, q̇_d, q̈_d] (thesis eq. 46), a fresh array."""
-        return self._fill_nn_input(q, dq, q_d, dq_d, ddq_d).copy()
-
-    def _fill_nn_input(self, q, dq, q_d, dq_d, ddq_d) -> np.ndarray:
-        """x̄ written into its buffer (returned): the normalised input, velocities squashed."""
-        xb = self._nn_xb
-        n = self.nv
-        for k, v in enumerate((q, dq, q_d, dq_d, ddq_d)):
-            xb[1 + k * n:1 + (k + 1) * n] = v
-        xb[1:] -= self.nn_center
-        xb[1:] *= self._nn_inv_scale
-        if self._nn_squash:
-            np.tanh(xb[1 + n:1 + 2 * n], out=xb[1 + n:1 + 2 * n])
-            np.tanh(xb[1 + 3 * n:1 + 4 * n], out=xb[1 + 3 * n:1 + 4 * n])
-        return xb
-
-    def _nn_forward(self, q, dq, q_d, dq_d, ddq_d) -> np.ndarray:
-        """f̂_NN = Ŵᵀσ(V̂ᵀx̄) [N·m]; leaves x̄, σ and z = V̂ᵀx̄ in the buffers for the update."""
-        xb, sig = self._fill_nn_input(q, dq, q_d, dq_d, ddq_d), self._nn_sig
-        z = xb @ self._nn_V
-        self._nn_z = z
-        sig[1:] = 1.0 / (1.0 + np.exp(-z))
-        return sig @ self._nn_W
-
-    def _nn_update(self, r: np.ndarray, dt: float) -> None:
-        """One Euler step of the Lewis–Yeşildirek–Liu laws (module docstring), both layers from
-        the weights before the step, then the ball projections."""
-        opt = self.options
-        W, V, xb, sig, z = self._nn_W, self._nn_V, self._nn_xb, self._nn_sig, self._nn_z
-        s = sig[1:]
-        sp = s * (1.0 - s)  # σ′ on the hidden units (the bias unit's row is zero)
-        nr = math.sqrt(r.dot(r))
-        a = sig.copy()
-        a[1:] -= sp * z  # σ̂ − σ̂′ V̂ᵀ x̄
-        dW = np.outer(a, r)
-        dW -= opt.nn_kappa * nr * W
-        dW *= (dt * opt.nn_gain_w) * self.nn_output_scale
-        dV = np.outer(xb, sp * (W[1:] @ r))
-        dV -= opt.nn_kappa * nr * V
-        dV *= dt * opt.nn_gain_v
-        W += dW
-        V += dV
-        if self._nn_w_bound is not None:
-            norms = np.sqrt(np.einsum("ij,ij->j", W, W))
-            over = norms > self._nn_w_bound
-            if over.any():
-                W[:, over] *= self._nn_w_bound[over] / norms[over]
-        if opt.nn_v_bound is not None:
-            nv = math.sqrt(np.einsum("ij,ij->", V, V))
-            if nv > opt.nn_v_bound:
-                V *= opt.nn_v_bound / nv
 
     def _hot_path_setup(self) -> None:
         """Buffers and constants of :meth:`torque` (no per-step allocation beyond its results).
@@ -324,7 +209,8 @@ class AdaptiveController(TorqueController):
         self._shared = opt.structure == "shared"
         self._fast = self._shared and not opt.record_subnets
         self._adapt, self._kappa = bool(opt.adapt), float(opt.kappa)
-        q = pin.neutral(self._gain_model) + 0.3 * np.sin(np.arange(1.0, self.nv + 1.0))
+        v = 0.3 * np.sin(np.arange(1.0, self.nv + 1.0))
+        q = pin.integrate(self._gain_model, pin.neutral(self._gain_model), v)
         M = pin.crba(self._gain_model, self._gain_data, q)
         self._crba_full = bool(np.array_equal(M, M.T))
         self._kernel = None
@@ -336,6 +222,8 @@ class AdaptiveController(TorqueController):
                 fastpath.model_spec(self.model), fastpath.model_spec(self._gain_model), self._shared,
                 bool(opt.record_subnets), self._lam, self._kv, self._width, self._kappa, self._adapt,
                 self._project, self.saturate, self._gamma, self._lo, self._hi, self.effort_limit)  # fmt: skip
+            if self.damping_gain.any():
+                self._kernel.set_damping_gain(self.damping_gain)
             if self._nn:  # the kernel updates nn_W, nn_V in place
                 self._kernel.set_nn(float(opt.nn_gain_w), float(opt.nn_gain_v), float(opt.nn_kappa),
                                     self.nn_output_scale, self.nn_center, self._nn_inv_scale,
@@ -419,8 +307,15 @@ class AdaptiveController(TorqueController):
         return f[: self.nv].copy(), f[self.nv:].copy()
 
     def feedback_matrices(self, q: np.ndarray) -> tuple[float, np.ndarray]:
-        """(λ [1/s], K_v(q) = k M̂(q) [N·m·s/rad]) at configuration ``q``."""
-        return self.gains.lam, self.gains.kv * self._shaped_inertia(q, fix=False)
+        """(λ [1/s], K_v(q) = k M̂(q) + diag(c D̂) [N·m·s/rad]) at configuration ``q``."""
+        return self.gains.lam, self._feedback_gain(q, fix=False)
+
+    def _feedback_gain(self, q: np.ndarray, fix: bool = True) -> np.ndarray:
+        """K_v = k·(shaped M̂(q)) + diag(c D̂) [N·m·s/rad], a fresh array (``fix``: see below)."""
+        Kv = self._shaped_inertia(q, fix)
+        Kv *= self._kv
+        Kv.flat[:: self.nv + 1] += self.damping_gain
+        return Kv
 
     def _shaped_inertia(self, q: np.ndarray, fix: bool = True) -> np.ndarray:
         """M̂(q), diag M̂(q) or the fixed diag M̂(q₀) [kg·m²] per ``options.shaping`` (a fresh
@@ -454,9 +349,8 @@ class AdaptiveController(TorqueController):
             return self._torque_compiled(kernel, q, dq, q_d, dq_d, ddq_d, dt)
         q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)
         lam = self._lam
-        Kv = self._shaped_inertia(q)  # a fresh array: scaled in place
-        Kv *= self._kv
-        e = q_d - q
+        Kv = self._feedback_gain(q)
+        e = q_d - q if self._euclid else self.joint_error(q, q_d)
         de = dq_d - dq
         le = lam * e
         r = le + de

@@ -24,7 +24,13 @@ class AdaptiveOptions:
     Attributes:
         period: nominal control period T [s] for the gain design (the call's dt is used to
             integrate the update).
-        bandwidth: ω [rad/s] of the joint error dynamics (Λ, K_v from :func:`design_gains`).
+        bandwidth: ω [rad/s] of the joint error dynamics (Λ, K_v from :func:`design_gains`);
+            None: from the period, :func:`control.core.arm_gains.default_bandwidth` (150 rad/s
+            at 1 ms, 85 rad/s at 2.5 ms).
+        damping_shaping: c ∈ [0, 1) of the damping part of the feedback,
+            K_v = k M̂(q) + c·diag(D̂) with D̂ the believed model's viscous coefficients
+            (:mod:`control.core.arm_gains`: on a joint whose friction dominates its inertia the
+            inertia-shaped feedback alone leaves a slow pole at kλM/D).
         zeta: damping ratio (≥ 1).
         structure: ``"shared"`` or ``"subnets"`` (see the module docstring).
         gamma: adaptation gain of the inertial parameters [1/(N·m·rad)·(unit of s)² ...]:
@@ -41,11 +47,12 @@ class AdaptiveOptions:
             Coulomb coefficients).
         record_subnets: compute the per-subnet torques every step (two more regressor calls
             for the shared structure).
-        friction_scale: typical size of a viscous [N·m·s/rad] and a Coulomb [N·m] coefficient,
-            scaling Γ_F and the friction box (not the true values, which the controller does
-            not know).
+        friction_scale: the least size of a viscous [N·m·s/rad] and a Coulomb [N·m] coefficient,
+            scaling Γ_F and the friction box; each joint's size is the larger of this and the
+            believed model's coefficient (``friction_scales`` of the controller).
         adaptation_time: τ_a [s]: no weight may adapt faster than this (Γ capped per parameter
-            by the inertia it acts on, :func:`control.core.gains.adaptation_gains`).
+            by the inertia it acts on, :func:`control.core.gains.adaptation_gains`); None: ten
+            control periods.
         shaping: ``"inertia"``: K_v = k M̂(q) (the default); ``"diagonal"``: K_v = k diag(M̂(q)),
             joint by joint — the usual tuning, for comparison (it loses stability at several
             times lower bandwidths on the youBot's coupled wrist, :mod:`control.core.gains`);
@@ -83,7 +90,8 @@ class AdaptiveOptions:
     """
 
     period: float = 1e-3
-    bandwidth: float = 150.0
+    bandwidth: float | None = None
+    damping_shaping: float = 0.25
     zeta: float = 1.0
     structure: Literal["shared", "subnets"] = "shared"
     gamma: float = 200.0
@@ -95,7 +103,7 @@ class AdaptiveOptions:
     friction_init: Literal["zero", "nominal"] = "zero"
     record_subnets: bool = True
     friction_scale: tuple[float, float] = (1.0, 1.0)
-    adaptation_time: float = 0.01
+    adaptation_time: float | None = None
     shaping: Literal["inertia", "diagonal", "constant"] = "inertia"
     fast: bool = True
     nn_hidden: int = 0

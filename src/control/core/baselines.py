@@ -7,7 +7,9 @@
   (possibly wrong) model: exact linearisation when the model is right.
 
 All take the model whose parameters they *believe* (pass a perturbed copy to study model error)
-and a bandwidth ω [rad/s] / damping ratio ζ: K_p = ω² M̂(q), K_d = 2ζω M̂(q).
+and a bandwidth ω [rad/s] / damping ratio ζ: K_p = ω² M̂(q), K_d = 2ζω M̂(q).  The position error
+is ``e = q_d ⊖ q`` (:meth:`~control.core.controller.TorqueController.joint_error`: ``q_d − q``,
+or ``pinocchio.difference`` on a model with continuous joints, whose ``q`` has ``nq`` entries).
 """
 
 from __future__ import annotations
@@ -50,7 +52,7 @@ class GravityCompensation(TorqueController):
         self._finite_or_raise(demand, (q, "q"), (dq, "dq"))
         tau, sat = self._saturate(demand, dt)
         zero = np.zeros(self.nv)
-        self.info = StepInfo(q_d - q, dq_d - dq, zero, tau, demand, sat,
+        self.info = StepInfo(self.joint_error(q, q_d), dq_d - dq, zero, tau, demand, sat,
                              {"gravity": g, "friction": demand - g})  # fmt: skip
         return tau
 
@@ -75,7 +77,7 @@ class PDGravity(TorqueController):
         w, z = self.bandwidth, self.zeta
         M = symmetrised(pin.crba(self.model, self.data, q))
         g = pin.computeGeneralizedGravity(self.model, self.data, q)
-        e, de = q_d - q, dq_d - dq
+        e, de = self.joint_error(q, q_d), dq_d - dq
         fb = M @ (w * w * e + 2 * z * w * de)
         demand = fb + g
         self._finite_or_raise(demand, (q, "q"), (dq, "dq"), (q_d, "q_d"), (dq_d, "dq_d"))
@@ -106,7 +108,7 @@ class ComputedTorque(TorqueController):
     def torque(self, q, dq, q_d, dq_d, ddq_d, dt) -> np.ndarray:
         q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)
         w, z = self.bandwidth, self.zeta
-        e, de = q_d - q, dq_d - dq
+        e, de = self.joint_error(q, q_d), dq_d - dq
         a = ddq_d + 2 * z * w * de + w * w * e
         demand = pin.rnea(self.model, self.data, q, dq, a).copy()  # M a + c + g
         if self.friction:

@@ -7,7 +7,10 @@ real-time thread)::
 
 with the measured joint positions ``q`` [rad] and velocities ``dq`` [rad/s], the desired
 trajectory sample ``q_d`` [rad], ``dq_d`` [rad/s], ``ddq_d`` [rad/s²] and the time ``dt`` [s] since
-the previous call (the control period).  It returns the joint torques [N·m] (N for prismatic
+the previous call (the control period).  ``q`` and ``q_d`` are Pinocchio configurations
+(``model.nq`` entries: ``(cos θ, sin θ)`` for a continuous joint), the other vectors have
+``model.nv``; the position error is ``q_d ⊖ q`` (:meth:`TorqueController.joint_error`,
+``q_d − q`` when ``nq == nv``).  It returns the joint torques [N·m] (N for prismatic
 joints), always finite and within the model's effort limits.  Bad input raises a
 :class:`~youbot_model.exceptions.YoubotError` and never returns a torque.
 
@@ -47,7 +50,8 @@ class StepInfo(NamedTuple):
     """What the last :meth:`TorqueController.torque` call computed (all joint space).
 
     Attributes:
-        e: position error q_d − q [rad].
+        e: position error q_d ⊖ q (nv,) [rad] (q_d − q when nq == nv; see
+            :meth:`TorqueController.joint_error`).
         de: velocity error q̇_d − q̇ [rad/s].
         r: filtered error Λe + ė [rad/s] (thesis eq. 43; PD controllers: ė + Λe too).
         tau: the torque returned [N·m], after saturation.
@@ -70,7 +74,8 @@ class TorqueController:
     """Base class: input checks, effort saturation, the last step's :class:`StepInfo`.
 
     Args:
-        model: Pinocchio model of the robot (``nq == nv``: fixed or yaw/planar base).
+        model: Pinocchio model of the robot (fixed or yaw/planar base; continuous joints, with
+            ``nq != nv``, too: ``q``, ``q_d`` are then (nq,) configurations).
         effort_limit: per-joint torque limits [N·m]; default ``model.effortLimit``.
         saturate: clip the torque at the limits (True, the safe default) or return the demand.
 
@@ -82,14 +87,11 @@ class TorqueController:
 
     def __init__(self, model: object, effort_limit: object = None, saturate: bool = True):
         m: pin.Model = as_model(model)
-        if m.nq != m.nv:
-            raise OptionError(
-                f"controllers need nq == nv (revolute/prismatic joints), got nq={m.nq}, "
-                f"nv={m.nv}"
-            )
         self.model = m
         self.data = m.createData()
-        self.nv = m.nv
+        self.nv, self.nq = m.nv, m.nq
+        #: nq == nv: the position error is q_d − q (else pin.difference; decided once, here)
+        self._euclid = m.nq == m.nv
         limit = m.effortLimit if effort_limit is None else effort_limit
         self.effort_limit = as_vector(limit, self.nv, "effort_limit", "N·m")
         if np.any(self.effort_limit <= 0):
@@ -97,12 +99,16 @@ class TorqueController:
         self.saturate = bool(saturate)
         self.info: StepInfo | None = None
         self._shape = (self.nv,)
+        self._q_shape = (self.nq,)
         self._any_saturated = False  # set by _saturate
         self.saturation = SaturationMonitor(joint_names(m), self.effort_limit)
+        if not self._euclid:  # the configuration check replaces the one-shape check
+            self.is_loop_call = self._is_loop_call_configuration  # type: ignore[method-assign]
 
     # ------------------------------------------------------------------ checks
     def _inputs(self, q, dq, q_d, dq_d, ddq_d, dt) -> tuple[np.ndarray, ...]:
-        """The five vectors as float64 arrays of shape (nv,), all finite, and a plausible dt.
+        """The five vectors as float64 arrays (q, q_d of shape (nq,), the others (nv,)), all
+        finite, and a plausible dt.
 
         Finiteness costs one sum per vector: a NaN or infinity anywhere makes the total
         non-finite (a non-finite joint angle does not always reach Pinocchio's outputs, so the
@@ -112,11 +118,12 @@ class TorqueController:
                 sum(q.tolist()) + sum(dq.tolist()) + sum(q_d.tolist()) + sum(dq_d.tolist())
                 + sum(ddq_d.tolist())):  # fmt: skip
             return q, dq, q_d, dq_d, ddq_d  # the loop's case: one Python sum, no numpy call
-        n = self.nv
+        n, nq = self.nv, self.nq
         out = []
         total = 0.0
-        for x, name in ((q, "q"), (dq, "dq"), (q_d, "q_d"), (dq_d, "dq_d"), (ddq_d, "ddq_d")):
-            a = as_float_vector(x, n, name)  # NaN/inf: checked below, all five in one sum
+        for x, name, k in ((q, "q", nq), (dq, "dq", n), (q_d, "q_d", nq), (dq_d, "dq_d", n),
+                           (ddq_d, "ddq_d", n)):  # fmt: skip
+            a = as_float_vector(x, k, name)  # NaN/inf: checked below, all five in one sum
             out.append(a)
             total += float(a.sum())
         if not math.isfinite(total):  # (a sum of finite values may overflow: then nothing raises)
@@ -128,15 +135,34 @@ class TorqueController:
 
     def is_loop_call(self, q, dq, q_d, dq_d, ddq_d, dt) -> bool:
         """Whether the arguments of a :meth:`torque` call are what a loop passes: float64 numpy
-        arrays of shape (nv,) and a Python float period in :data:`PERIOD_RANGE` [s].  Only their
-        types and shapes are looked at, not their values (the compiled kernels check those), so
-        such arguments can go to a kernel without conversion."""
+        arrays of shape (nv,) (``q``, ``q_d``: (nq,)) and a Python float period in
+        :data:`PERIOD_RANGE` [s].  Only their types and shapes are looked at, not their values
+        (the compiled kernels check those), so such arguments can go to a kernel without
+        conversion."""
         shape = self._shape
         return (type(q) is type(dq) is type(q_d) is type(dq_d) is type(ddq_d) is _NDARRAY
                 and q.shape == dq.shape == q_d.shape == dq_d.shape == ddq_d.shape == shape
                 and q.dtype is _F64 and dq.dtype is _F64 and q_d.dtype is _F64 and dq_d.dtype is _F64
                 and ddq_d.dtype is _F64 and type(dt) is float
                 and PERIOD_RANGE[0] <= dt <= PERIOD_RANGE[1])  # fmt: skip
+
+    def _is_loop_call_configuration(self, q, dq, q_d, dq_d, ddq_d, dt) -> bool:
+        """:meth:`is_loop_call` of a model with ``nq != nv`` (q, q_d (nq,), the others (nv,))."""
+        shape = self._shape
+        return (type(q) is type(dq) is type(q_d) is type(dq_d) is type(ddq_d) is _NDARRAY
+                and q.shape == q_d.shape == self._q_shape and dq.shape == dq_d.shape == ddq_d.shape == shape
+                and q.dtype is _F64 and dq.dtype is _F64 and q_d.dtype is _F64 and dq_d.dtype is _F64
+                and ddq_d.dtype is _F64 and type(dt) is float
+                and PERIOD_RANGE[0] <= dt <= PERIOD_RANGE[1])  # fmt: skip
+
+    def joint_error(self, q: np.ndarray, q_d: np.ndarray) -> np.ndarray:
+        """The position error ``q_d ⊖ q`` (nv,) [rad or m] of the configurations ``q``, ``q_d``
+        (nq,): ``pinocchio.difference(model, q, q_d)``, which is ``q_d − q`` on revolute and
+        prismatic joints and the shortest signed angle in [−π, π] on a continuous joint.  The
+        arguments must be float64 arrays of shape (nq,) (as :meth:`torque` passes them)."""
+        if self._euclid:
+            return q_d - q
+        return pin.difference(self.model, q, q_d)
 
     def _finite_or_raise(self, tau: np.ndarray, *arrays: tuple[np.ndarray, str]) -> None:
         """A NaN or infinity in any input reaches the torque; name the culprit."""

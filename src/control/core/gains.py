@@ -132,8 +132,7 @@ def diagonal_mode_spread(model: object, n_samples: int = 64, seed: int = 0,
     d0 = None if q0 is None else np.sqrt(np.diag(dynamics.mass_matrix(m, data, q0)))
     worst = 1.0
     for _ in range(n_samples):
-        M = pin.crba(m, data, rng.uniform(lo, hi))
-        M = dynamics.symmetrised(M)
+        M = dynamics.symmetrised(pin.crba(m, data, pin.normalize(m, rng.uniform(lo, hi))))
         d = np.sqrt(np.diag(M)) if d0 is None else d0
         worst = max(worst, float(np.linalg.eigvalsh((M / d[:, None]) / d[None, :]).min() ** -1))
     return worst
@@ -250,6 +249,7 @@ def adaptation_gains(
     adaptation_time: float,
     n_samples: int = 32,
     seed: int = 0,
+    damping_gain: np.ndarray | None = None,
 ) -> AdaptationGains:
     """Γ = γ diag(s²) per parameter, capped so that no adaptation loop is faster than τ_a.
 
@@ -257,7 +257,8 @@ def adaptation_gains(
     parameter j decays at the rate ``Γ_j Σ_i Y_ij² / (k M_ii)``.  On the youBot's wrist
     (``M₅₅ ≈ 2e-4 kg·m²``) a gain sized for the shoulder makes that rate 1e3–1e4 1/s, faster than a
     1 ms sampled loop can follow: the weights then oscillate and the joint bursts.  So each
-    Γ_j is capped at ``k / (τ_a c_j)``, ``c_j = max Σ_i Y_ij² / M_ii`` over random states inside the
+    Γ_j is capped at ``1 / (τ_a c_j)``, ``c_j = max Σ_i Y_ij² / K_ii`` (``K_ii = k M_ii + g_i`` the
+    diagonal of K_v, ``g`` its damping part, :mod:`control.core.arm_gains`) over random states inside the
     limits with |q̇| ≤ the velocity limit and |q̈_r| ≤ 10 rad/s² (the regressor with the model's
     velocity limits), friction columns with φ ≤ (v_max, 1).  Γ stays constant (the Lyapunov
     function of thesis eq. 52 keeps a constant Γ⁻¹).
@@ -266,9 +267,11 @@ def adaptation_gains(
         model: the model whose inertia (M_ii) sets the cap.
         pi_reference: parameters whose sizes s scale Γ (:func:`parameter_scales`).
         gamma, gamma_friction: γ of the inertial parameters and of the friction weights.
-        friction_scale: sizes (viscous [N·m·s/rad], Coulomb [N·m]) of the friction weights.
+        friction_scale: sizes (viscous [N·m·s/rad], Coulomb [N·m]) of the friction weights: two
+            numbers, or one per weight, a (2, nv) or flat (2·nv,) array (the viscous ones first).
         kv: k of K_v = k M̂ [1/s].
         adaptation_time: τ_a [s], the fastest allowed weight time constant (≫ the period).
+        damping_gain: (nv,) damping part g of K_v = k M̂ + diag(g) [N·m·s/rad] (None: 0).
     """
     rng = np.random.default_rng(seed)
     model = as_model(model)
@@ -277,22 +280,23 @@ def adaptation_gains(
     hi = np.clip(model.upperPositionLimit, -np.pi, np.pi)
     vmax = np.minimum(model.velocityLimit, 2.0)
     c_inert = np.zeros(10 * (model.njoints - 1))
-    m_min = np.full(model.nv, np.inf)
+    k_min = np.full(model.nv, np.inf)
+    g = np.zeros(model.nv) if damping_gain is None else np.asarray(damping_gain, dtype=np.float64)
     for _ in range(n_samples):
-        q = rng.uniform(lo, hi)
+        q = pin.normalize(model, rng.uniform(lo, hi))  # continuous joints: a unit (cos, sin)
         dq, dq_r = rng.uniform(-vmax, vmax, (2, model.nv))
         ddq_r = rng.uniform(-10.0, 10.0, model.nv)
-        M = pin.crba(model, data, q)
-        Mii = np.diag(M).copy()
-        m_min = np.minimum(m_min, Mii)
+        Kii = kv * np.diag(pin.crba(model, data, q)) + g  # the diagonal of K_v [N·m·s/rad]
+        k_min = np.minimum(k_min, Kii)
         Y = dynamics.slotine_li_regressor(model, data, q, dq, dq_r, ddq_r)
-        c_inert = np.maximum(c_inert, (Y * Y / Mii[:, None]).sum(axis=0))
+        c_inert = np.maximum(c_inert, (Y * Y / Kii[:, None]).sum(axis=0))
     s = parameter_scales(pi_reference)
-    cap = kv / (adaptation_time * np.maximum(c_inert, 1e-300))
+    cap = 1.0 / (adaptation_time * np.maximum(c_inert, 1e-300))
     g_inert = np.minimum(gamma * s * s, cap)
-    s_f = np.repeat(np.asarray(friction_scale, dtype=np.float64), model.nv)
+    fs = np.asarray(friction_scale, dtype=np.float64)
+    s_f = (np.repeat(fs, model.nv) if fs.shape == (2,) else fs.reshape(-1)).copy()
     phi_f = np.concatenate([vmax, np.ones(model.nv)])
-    cap_f = kv * np.tile(m_min, 2) / (adaptation_time * phi_f * phi_f)
+    cap_f = np.tile(k_min, 2) / (adaptation_time * phi_f * phi_f)
     g_fric = np.minimum(gamma_friction * s_f * s_f, cap_f)
     capped = float(np.mean(np.r_[g_inert < gamma * s * s, g_fric < gamma_friction * s_f * s_f]))
     return AdaptationGains(g_inert, g_fric, capped)

@@ -104,6 +104,7 @@ from control.core.task_space import (
     vector3,
 )
 from control.core.trajectories import CartesianSample
+from youbot_model.configuration import JointCoordinates
 from youbot_model.exceptions import NonFiniteError, OptionError, UnknownNameError
 from youbot_model.models import as_model
 from youbot_model.robots import tool_frame as resolve_tool_frame
@@ -160,8 +161,9 @@ class JacobianGuidance:
     """Jacobian guidance of a Pinocchio model's tool frame (see the module docstring).
 
     Args:
-        model: ``pinocchio.RobotWrapper`` or ``pinocchio.Model`` (``nq == nv``), e.g.
-            ``youbot_model.load(...)``.
+        model: ``pinocchio.RobotWrapper`` or ``pinocchio.Model``, e.g. ``youbot_model.load(...)``
+            (continuous joints, ``nq != nv``: ``q`` is then the (nq,) configuration, and
+            ``base="moving"`` is not available).
         tool_frame: the guided frame (default :func:`youbot_model.tool_frame`'s: the
             RobotWrapper's ``tool_frame``, ``gripper_tip`` for the youBot, else the model's
             last frame).
@@ -209,9 +211,7 @@ class JacobianGuidance:
         self.model = m = as_model(model)
         if not isinstance(m, pin.Model):
             raise OptionError(f"model: expected a Pinocchio Model/RobotWrapper, got {type(model).__name__}")
-        if m.nq != m.nv:
-            raise OptionError(f"model: expected nq == nv (no free-flyer), got nq={m.nq}, nv={m.nv}")
-        self.data = m.createData()
+        self.data, self._coords = m.createData(), JointCoordinates(m)
         tool_frame = resolve_tool_frame(model, tool_frame)
         self.tool_frame = tool_frame
         self._fid = m.getFrameId(tool_frame)
@@ -265,6 +265,8 @@ class JacobianGuidance:
             raise OptionError(f"base='freedoms' needs base joints ({PLANAR_BASE}), got joints {names}")
         if self.base == "arm" and ("base_x" in present or "base_y" in present):
             raise OptionError("base='arm' is for fixed and yaw models; planar ones need 'moving'|'freedoms'")
+        if self.base == "moving" and not self._coords.euclidean:
+            raise OptionError(f"base='moving' needs nq == nv (no continuous joint), got nq={m.nq}, nv={m.nv}")
         vidx = {n: m.joints[m.getJointId(n)].idx_v for n in names}
         #: the planar base's velocity indices (base="moving"), else None
         self._base_idx: np.ndarray | None
@@ -282,14 +284,13 @@ class JacobianGuidance:
         self.n = len(solved)
         self._contiguous = bool(np.all(np.diff(self._idx) == 1))
         self._sl = slice(int(self._idx[0]), int(self._idx[-1]) + 1) if self._contiguous else self._idx
-        lo = m.lowerPositionLimit[self._idx]
-        hi = m.upperPositionLimit[self._idx]
+        lo, hi = self._coords.lower[self._idx], self._coords.upper[self._idx]  # ±inf: continuous
         self._lo = (lo + self.limit_margin).tolist()
         self._hi = (hi - self.limit_margin).tolist()
         self._qf = np.zeros(m.nq)
         self._vf = np.zeros(m.nv)
         self._a0 = np.zeros(m.nv)
-        self._shape = (self.n,)
+        self._shape, self._q_shape = (self.n,), (self.n if self._coords.euclidean else m.nq,)
         #: the solved joints are all the model's, in order: the Jacobian is used unsliced
         self._all_columns = self._base_idx is None and np.array_equal(self._idx, np.arange(m.nv))
 
@@ -375,7 +376,7 @@ class JacobianGuidance:
 
     def jacobian(self, q: object) -> np.ndarray:
         """The world-aligned tool Jacobian of the solved joints at q (6, n), unweighted."""
-        q = as_vector(q, self.n, "q", "rad")
+        q = as_vector(q, self._q_shape[0], "q", "rad")
         J = pin.computeFrameJacobian(self.model, self.model.createData(), self._full_q(q), self._fid, _LWA)
         return J[:, self._idx]
 
@@ -400,7 +401,8 @@ class JacobianGuidance:
         """Joint targets for the desired state ``sample`` at the measured ``(q, dq)``.
 
         Args:
-            q: solved joint positions (n,) [rad, m] (the arm joints for ``base="moving"``).
+            q: solved joint positions (n,) [rad, m] (the arm joints for ``base="moving"``; the
+                (nq,) configuration on a model with continuous joints).
             dq: their velocities (n,) [rad/s, m/s].
             sample: desired effector state (:class:`~control.core.trajectories.CartesianSample`),
                 world frame (B for ``base="moving"``, see the module docstring).
@@ -417,7 +419,7 @@ class JacobianGuidance:
                 names the argument).
             UnreachableError: out of reach with ``on_unreachable="raise"``.
         """
-        q, dq = self._check_q(q, "q", "rad"), self._check_q(dq, "dq", "rad/s")
+        q, dq = self._check_q(q, "q", "rad", self._q_shape), self._check_q(dq, "dq", "rad/s")
         p_d, R_d, v_d, w_d, a_d, dw_d = sample_fields(sample)
         kernel = self._kernel
         if kernel is not None and base_velocity is None and base_acceleration is None:
@@ -440,7 +442,7 @@ class JacobianGuidance:
         J = Jf if self._all_columns else Jf[:, self._sl]
         if self._base_idx is not None and self.sample_rates == "world":
             self._cancel_base(Jf, Bt, base_acceleration)
-        return self._finish(q, J, Bt, pl, flags)
+        return self._finish(q if self._coords.euclidean else self._coords.angles(q), J, Bt, pl, flags)
 
     def _update_compiled(self, kernel, q, dq, sample, p_d, R_d, v_d, w_d, a_d, dw_d) -> GuidanceResult | None:
         """:meth:`update` in the compiled kernel (:attr:`kernel`); None when the Python code must
@@ -538,11 +540,21 @@ class JacobianGuidance:
 
     # -- pieces of the update
 
-    def _check_q(self, x: object, name: str, unit: str) -> np.ndarray:
-        if type(x) is _NDARRAY and x.shape == self._shape and x.dtype is _F64:
+    def _check_q(self, x: object, name: str, unit: str, shape: tuple[int] | None = None) -> np.ndarray:
+        shape = shape or self._shape
+        if type(x) is _NDARRAY and x.shape == shape and x.dtype is _F64:
             if _isfinite(sum(x.tolist())):
                 return x
-        return as_vector(x, self.n, name, unit)
+        return as_vector(x, shape[0], name, unit)
+
+    def target_configuration(self, q: object, e_q: object) -> np.ndarray:
+        """``q_d = q ⊕ e_θ`` [rad, m]: the configuration ``q`` (the solved joints') moved by the
+        joint error estimate ``e_q`` (n,) of a :class:`GuidanceResult` — ``q + e_q``, or
+        ``pinocchio.integrate`` on a model with continuous joints (``q`` then (nq,))."""
+        c = self._coords
+        if c.euclidean and type(q) is _NDARRAY and type(e_q) is _NDARRAY:
+            return q + e_q  # (the loop's case: no conversion)
+        return c.integrate(np.asarray(q, dtype=np.float64), np.asarray(e_q, dtype=np.float64))
 
     def _state(self, q: np.ndarray, dq: np.ndarray, base_velocity: object) -> tuple[np.ndarray, np.ndarray]:
         """Full model configuration and velocity (moving base: q_base = 0, v_base known)."""

@@ -32,7 +32,8 @@ def solve_pose(
     """Joint positions putting the tool at ``(p_d, R_d)``: Gauss–Newton least squares on the FK.
 
     Independent of the guidance: plain Pinocchio forward kinematics and world-aligned
-    Jacobian, error ``[p_d − p; log(R_d Rᵀ)]`` [m, rad], step ``lstsq(J, e)``, only over
+    Jacobian, error ``[p_d − p; log(R_d Rᵀ)]`` [m, rad], step ``lstsq(J, e)`` (a velocity, applied
+    with ``pinocchio.integrate`` on a model with continuous joints), only over
     ``joints`` (default all; the others keep ``q_guess``).  For a pose the joints cannot
     reach exactly it converges to the least-squares compromise.
 
@@ -65,5 +66,10 @@ def solve_pose(
         if err < tol:
             break
         J = pin.computeFrameJacobian(m, d, q, fid, _LWA)[:, idx]
-        q[idx] += np.linalg.lstsq(J, e, rcond=None)[0]
+        if m.nq == m.nv:
+            q[idx] += np.linalg.lstsq(J, e, rcond=None)[0]
+        else:  # continuous joints: the step is a velocity (nv), q ⊕ step
+            v = np.zeros(m.nv)
+            v[idx] = np.linalg.lstsq(J, e, rcond=None)[0]
+            q = pin.integrate(m, q, v)
     return q, err

@@ -3,7 +3,8 @@
 The loop of the thesis (Fig. 3-1) per period: the desired effector state ``sample`` and the
 measured ``(q, q̇)`` give the joint targets of thesis eqs. (21)–(22) through
 :class:`~control.core.guidance.JacobianGuidance`; the targets ``q_d = q + e_θ``, ``q̇_d``, ``q̈_d``
-give the torque of :class:`~control.core.adaptive.AdaptiveController` (thesis eqs. 43–64)::
+give the torque of :class:`~control.core.adaptive.AdaptiveController` (thesis eqs. 43–64;
+``q_d = q ⊕ e_θ``, ``pinocchio.integrate``, on a model with continuous joints)::
 
     loop = CartesianLoop(JacobianGuidance(robot), AdaptiveController(robot.model))
     tau = loop.step(q, dq, sample, 1e-3)          # every period [N·m]
@@ -22,6 +23,7 @@ import numpy as np
 from control.core import fastpath
 from control.core.adaptive import AdaptiveController
 from control.core.guidance import GuidanceResult, JacobianGuidance, sample_fields
+from youbot_model.configuration import is_euclidean
 from youbot_model.exceptions import OptionError
 
 __all__ = ["CartesianLoop"]
@@ -48,6 +50,7 @@ class CartesianLoop:
             raise OptionError(f"the guidance solves joints {guidance.joint_names}, the controller drives "
                               f"{controller.nv} joints: they must be the same, in order")  # fmt: skip
         self.guidance, self.controller = guidance, controller
+        self._euclid = is_euclidean(controller.model)  # q_d = q + e_θ (else guidance.target_configuration)
         self._result: GuidanceResult | None = None
         self._raw: tuple | None = None
         self._info = np.empty(fastpath.INFO_SIZE)  # the guidance kernel's info vector
@@ -63,7 +66,8 @@ class CartesianLoop:
         """The torque [N·m] for the measured joint state and the desired effector state.
 
         Args:
-            q, dq: measured joint positions [rad] and velocities [rad/s] (the guidance's joints).
+            q, dq: measured joint positions [rad] ((nq,): the configuration) and velocities
+                [rad/s] (nv,) of the guidance's joints.
             sample: :class:`~control.core.trajectories.CartesianSample` (world frame).
             dt: the control period [s].
 
@@ -86,7 +90,8 @@ class CartesianLoop:
         # the Python composition: also names the culprit of a non-finite input or sample
         res = g.update(q, dq, sample)
         self._raw, self._result = None, res
-        return c.torque(q, dq, q + res.e_q, res.dq_d, res.ddq_d, dt)
+        q_d = q + res.e_q if self._euclid else g.target_configuration(q, res.e_q)
+        return c.torque(q, dq, q_d, res.dq_d, res.ddq_d, dt)
 
     @property
     def guidance_result(self) -> GuidanceResult | None:

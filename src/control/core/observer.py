@@ -58,6 +58,7 @@ import pinocchio as pin
 
 from control.core.adaptive import AdaptiveController
 from youbot_model import dynamics
+from youbot_model.configuration import JointCoordinates
 from youbot_model.exceptions import OptionError
 from youbot_model.models import as_model
 from youbot_model.robots import tool_frame as resolve_tool_frame
@@ -94,8 +95,8 @@ class MomentumObserver:
         base = self.controller.model if self.controller is not None else model
         if not isinstance(base, pin.Model) and isinstance(getattr(base, "model", None), pin.Model):
             base = as_model(base)
-        if not isinstance(base, pin.Model) or base.nq != base.nv:
-            raise OptionError(f"model: expected an AdaptiveController or a Pinocchio model with nq == nv, "
+        if not isinstance(base, pin.Model):
+            raise OptionError(f"model: expected an AdaptiveController or a Pinocchio model, "
                               f"got {type(model).__name__}")  # fmt: skip
         if self.controller is not None and self.controller.options.structure != "shared":
             raise OptionError("model: the observer needs the controller's shared parameter estimate "
@@ -107,7 +108,7 @@ class MomentumObserver:
         self.refresh = as_positive(refresh, "refresh", "s")
         self.model_time = as_positive(model_time, "model_time", "s")
         self.model, self.data = base, base.createData()
-        self.nv = base.nv
+        self.nv, self._coords = base.nv, JointCoordinates(base)  # q ⊕ s q̇: pin.integrate if nq != nv
         self._pi = dynamics.parameter_vector(base)
         self._friction = (base.damping.copy(), base.friction.copy())
         self._zero = np.zeros(self.nv)
@@ -144,14 +145,15 @@ class MomentumObserver:
         """Advance the observer by one sample.
 
         Args:
-            q, dq: measured joint positions [rad] and velocities [rad/s].
+            q, dq: measured joint positions [rad] ((nq,): a configuration, ``(cos θ, sin θ)`` on a
+                continuous joint) and velocities [rad/s] (nv,).
             tau: the torque [N·m] commanded at this sample (held over the next period).
             dt: the time since the previous sample [s].
 
         Returns:
             the residual r ≈ τ_ext [N·m] (a copy), joint space.
         """
-        q = as_vector(q, self.nv, "q", "rad")
+        q = as_vector(q, self.model.nq, "q", "rad")
         dq = as_vector(dq, self.nv, "dq", "rad/s")
         tau = as_vector(tau, self.nv, "tau", "N·m")
         dt = as_positive(dt, "dt", "s", upper=0.1)
@@ -165,8 +167,9 @@ class MomentumObserver:
         pi, d_hat, f_hat = self._snapshot
         p, g = self._mq(q, dq, pi)
         Cq = pin.computeJointTorqueRegressor(self.model, self.data, q, dq, self._zero) @ pi - g
-        Mp, _ = self._mq(q + _S * dq, dq, pi)
-        Mm, _ = self._mq(q - _S * dq, dq, pi)
+        step = self._coords.integrate  # q + s q̇ when nq == nv
+        Mp, _ = self._mq(step(q, _S * dq), dq, pi)
+        Mm, _ = self._mq(step(q, -_S * dq), dq, pi)
         CTq = (Mp - Mm) / (2.0 * _S) - Cq  # Ṁq̇ − Cq̇
         F = d_hat * dq + f_hat * np.tanh(dq / self.coulomb_width)
         beta = CTq - g - F

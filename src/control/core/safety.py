@@ -16,12 +16,13 @@ Each call, in this order:
    integrate its update over the gap (thesis eq. 57 is an Euler step of length dt);
    ``"hold"``: the safe state below; ``"raise"``: :class:`~youbot_model.exceptions.SafetyError`.
 2. **The sample.** Finite (``non_finite_sample``); ``q`` within
-   ``[lower − position_margin, upper + position_margin]`` [rad] (``position_range``: an encoder
-   reading beyond the end stops by more than their compliance and the encoder's power-up offset
-   is a glitch); ``|q̇| ≤ velocity_bound`` [rad/s] (``velocity_range``; default twice the
-   model's velocity limits, a speed the drives cannot produce).  A bad sample, per ``policy``:
-   ``"hold"`` (default) goes to the safe state, ``"raise"`` raises.  The inner controller is not
-   called for a bad sample, so its adaptation is frozen: no update from a sample it cannot trust.
+   ``[lower − position_margin, upper + position_margin]`` [rad] (bounded joints only; a continuous
+   joint's (cos, sin) within 1e-6 of the unit circle; ``position_range``: an encoder reading beyond
+   the end stops by more than their compliance and the encoder's power-up offset is a glitch);
+   ``|q̇| ≤ velocity_bound`` [rad/s] (``velocity_range``; default twice the model's velocity limits,
+   a speed the drives cannot produce).  A bad sample, per ``policy``: ``"hold"`` (default) goes to
+   the safe state, ``"raise"`` raises.  The inner controller is not called for a bad sample, so its
+   adaptation is frozen: no update from a sample it cannot trust.
 3. **The reference.** Non-finite (``non_finite_reference``): as a bad sample.  A joint whose
    desired motion would leave ``[lower + reference_margin, upper − reference_margin]`` — its
    position outside, or its stopping point ``q_d + q̇_d|q̇_d| / (2 a)`` beyond, with
@@ -30,12 +31,12 @@ Each call, in this order:
    when the given reference is back inside, at or behind the governed position (its velocity is
    then taken over as given).  A bare clamp would step q̇_d to zero at the bound, a deceleration
    the torque limits cannot produce: the arm would overshoot into its end stop (measured on the
-   ``limit`` fault of :mod:`control.experiments.faults`).  ``reference_clamp``: one event per call in which a
+   ``limit`` fault of :mod:`control.experiments.faults`; the governor: :mod:`control.core.governor`;
+   a continuous joint is never governed).  ``reference_clamp``: one event per call in which a
    joint is governed, the first joint named.
-4. **The inner controller.** A non-finite torque from it (``non_finite_torque``), or an
-   exception it raises (``controller_error``: a :class:`~youbot_model.exceptions.YoubotError`, a
-   numerical error — ``ArithmeticError``, ``LinAlgError`` — or a torque that is not numbers):
-   as a bad sample.
+4. **The inner controller.** A non-finite torque from it (``non_finite_torque``), or an exception
+   it raises (``controller_error``: a :class:`~youbot_model.exceptions.YoubotError`, ``ArithmeticError``,
+   ``LinAlgError`` or a torque that is not numbers): as a bad sample.
 5. **The torque.** A demand beyond the effort limits is clipped (``torque_clamp``: counted when
    the returned torque exceeds the limits and when the inner controller had to saturate its own
    demand, read from its ``info.saturated``); then, with ``torque_rate_limit`` [N·m/s], each joint
@@ -71,6 +72,8 @@ import pinocchio as pin
 
 from control.core.adaptive import SUBNET_TORQUES
 from control.core.controller import PERIOD_RANGE, StepInfo, check_period
+from control.core.governor import govern
+from youbot_model.configuration import JointCoordinates
 from youbot_model.description import check_model_inertias
 from youbot_model.exceptions import OptionError, SafetyError, ShapeError, UnknownNameError, YoubotError
 from youbot_model.models import as_model
@@ -136,7 +139,8 @@ class SafeController:
     Args:
         controller: the inner controller (``torque(q, dq, q_d, dq_d, ddq_d, dt)``, e.g.
             :class:`~control.core.adaptive.AdaptiveController`).
-        model: the believed Pinocchio model (``nq == nv`` = the controller's joints): its
+        model: the believed Pinocchio model (the controller's joints; continuous ones too, then
+            ``q``, ``q_d`` are (nq,) configurations and the checks see their angles): its
             gravity is the hold torque, its limits the checks' defaults.
         policy: ``"hold"`` or ``"raise"`` on a bad sample, reference or demand.
         on_missed: ``"clamp"``, ``"hold"`` or ``"raise"`` on a missed cycle.
@@ -172,8 +176,6 @@ class SafeController:
             raise OptionError(f"controller: expected an object with a torque(q, dq, q_d, dq_d, ddq_d, dt) "
                               f"method, got {type(controller).__name__}")  # fmt: skip
         model = as_model(model)  # a Model or a RobotWrapper, else OptionError
-        if model.nq != model.nv:
-            raise OptionError(f"model: expected a pinocchio.Model with nq == nv, got {model!r:.80}")
         check_model_inertias(model)  # the hold torque is its gravity: NaN or negative masses refused
         n = model.nv
         if getattr(controller, "nv", n) != n:
@@ -198,7 +200,8 @@ class SafeController:
         for name, v in (("position_margin", position_margin), ("reference_margin", reference_margin)):
             if not (is_real(v) and v >= 0):
                 raise OptionError(f"{name}: expected a finite margin >= 0 [rad], got {v!r}")
-        lo, hi = np.asarray(model.lowerPositionLimit, float), np.asarray(model.upperPositionLimit, float)
+        self._coords = c = JointCoordinates(model)  # the checks run on the angles (continuous: ±inf)
+        lo, hi = c.lower, c.upper
         if np.any(hi - lo <= 2 * reference_margin):
             j = int(np.argmax(hi - lo <= 2 * reference_margin))
             raise OptionError(f"reference_margin: {reference_margin!r} rad leaves no range of joint {j} "
@@ -233,6 +236,7 @@ class SafeController:
         self._q_lo, self._q_hi = (lo - self.position_margin).tolist(), (hi + self.position_margin).tolist()
         self._r_lo, self._r_hi = (lo + self.reference_margin).tolist(), (hi - self.reference_margin).tolist()
         self._v_max = self.velocity_bound.tolist()
+        self._q_index = [int(i) for i in c.q_index]  # per velocity: its configuration index
         self._lim = self.effort_limit.tolist()
         self._budget_dt = self.missed_budget * self.period
         self.reset(inner=False)
@@ -270,6 +274,18 @@ class SafeController:
         return ev
 
     # ------------------------------------------------------------------ checks
+    def _angles(self, q: np.ndarray) -> np.ndarray:
+        """The (nv,) joint angles the position check sees: ``q`` itself when nq == nv (NaN where
+        a coordinate is not finite); a continuous joint whose (cos, sin) is off the unit circle by
+        more than 1e-6 reads as +inf, outside every range (the position check names it)."""
+        c = self._coords
+        if c.euclidean:
+            return q
+        theta, i, j = c.angles(q), c.q_index[c.continuous], np.flatnonzero(c.continuous)
+        ok = np.isfinite(q[i]) & np.isfinite(q[i + 1])  # else a non-finite sample: NaN
+        theta[j[~ok]], theta[j[ok & (np.abs(q[i] ** 2 + q[i + 1] ** 2 - 1.0) > 1e-6)]] = math.nan, math.inf
+        return theta
+
     def _sample_fault(self, t: float, q: list, dq: list) -> SafetyEvent | None:
         """The event of a bad sample (finite, position range, velocity range), or None."""
         problem = self._sample_problem(q, dq)
@@ -280,6 +296,9 @@ class SafeController:
         bad = [j for j, (a, b) in enumerate(zip(q, dq, strict=True)) if not (_isfinite(a) and _isfinite(b))]
         if bad:
             j = bad[0]
+            if q[j] == math.inf and not math.isfinite(self._q_hi[j]):  # _angles' mark: off the circle
+                return ("position_range", j, q[j], f"expected the (cos, sin) of continuous joint {j} on "
+                        "the unit circle (within 1e-6)")  # fmt: skip
             return ("non_finite_sample", j, q[j] if not _isfinite(q[j]) else dq[j],
                     f"expected finite q [rad] and dq [rad/s]; joints {bad} are not")  # fmt: skip
         lo, hi = self._q_lo, self._q_hi
@@ -308,8 +327,8 @@ class SafeController:
 
         Args:
             t: the time of the call [s] (for the event).
-            q_d, dq_d, ddq_d: the desired positions [rad], velocities [rad/s] and accelerations
-                [rad/s²] (float64 (nv,) arrays).
+            q_d, dq_d, ddq_d: the desired positions [rad] (float64 (nq,) array: a configuration),
+                velocities [rad/s] and accelerations [rad/s²] (float64 (nv,) arrays).
             dt: the time since the previous call [s].
 
         Returns:
@@ -324,42 +343,19 @@ class SafeController:
                     j = int(bad[0])
                     return self._event(t, "non_finite_reference", j, arr[j], f"expected a finite {name}; "
                                        f"joints {bad.tolist()} are not")  # fmt: skip
-        lo, hi, a, gov = self._r_lo, self._r_hi, self.reference_deceleration, self._governed
-        out: dict[int, tuple[float, float, float]] = {}
-        for j in range(self.nv):
-            r, rv, g = qs[j], vs[j], gov[j]
-            if g is None:
-                stop = r + rv * abs(rv) / (2 * a)
-                side: float = 1 if (r > hi[j] or stop > hi[j]) else -1 if (r < lo[j] or stop < lo[j]) else 0
-                if not side:
-                    continue
-                bound = hi[j] if side > 0 else lo[j]
-                if side * (r - bound) >= 0:  # already beyond: wait at the bound
-                    g = gov[j] = [bound, 0.0, side]
-                    out[j] = (bound, 0.0, 0.0)
-                    continue
-                g = gov[j] = [r, rv, side]  # brake from the given state: at rest at the bound
-                out[j] = (r, rv, -side * a)
-                continue
-            p, v, side = g
-            bound = hi[j] if side > 0 else lo[j]
-            v1 = max(side * v - a * dt, 0.0) * side
-            p1 = p + 0.5 * (v + v1) * dt
-            if side * (p1 - bound) >= 0:
-                p1, v1 = bound, 0.0
-            if side * (r - p1) <= 0:  # the given reference is back inside, at or behind: release
-                gov[j] = None
-                continue
-            g[0], g[1] = p1, v1
-            out[j] = (p1, v1, -side * a if v1 != 0.0 else 0.0)
+        if not self._coords.euclidean:  # the governor works on the angles (nv)
+            qs = self._coords.angles(q_d).tolist()
+        lo, hi, a = self._r_lo, self._r_hi, self.reference_deceleration
+        out = govern(qs, vs, lo, hi, a, self._governed, dt)
         if out:
             j = min(out)
             self._event(t, "reference_clamp", j, qs[j], f"q_d governed {self.reference_margin:g} rad inside "
                         f"the limits, [{lo[j]:.6g}, {hi[j]:.6g}] rad for joint {j}, decelerating at {a:g} "
                         f"rad/s²; joints {sorted(out)} governed")  # fmt: skip
             q_d, dq_d, ddq_d = q_d.copy(), dq_d.copy(), ddq_d.copy()
+            iq = self._q_index  # a governed joint is bounded: one coordinate, q_d[iq[j]]
             for j, (p, v, acc) in out.items():
-                q_d[j], dq_d[j], ddq_d[j] = p, v, acc
+                q_d[iq[j]], dq_d[j], ddq_d[j] = p, v, acc
         return q_d, dq_d, ddq_d
 
     # ------------------------------------------------------------------ the call
@@ -377,9 +373,10 @@ class SafeController:
             SafetyError: per ``policy`` / ``on_missed`` "raise", or a bad first sample.
             ShapeError: an argument of the wrong shape; OptionError: dt not a positive number.
         """
-        n = self.nv
-        q, dq, q_d, dq_d, ddq_d = (as_float_vector(x, n, name) for x, name in
-                                   ((q, "q"), (dq, "dq"), (q_d, "q_d"), (dq_d, "dq_d"), (ddq_d, "ddq_d")))
+        n, nq = self.nv, self.model.nq
+        q, dq, q_d, dq_d, ddq_d = (as_float_vector(x, k, name) for x, name, k in
+                                   ((q, "q", nq), (dq, "dq", n), (q_d, "q_d", nq), (dq_d, "dq_d", n),
+                                    (ddq_d, "ddq_d", n)))  # fmt: skip
         try:
             dt = float(dt)
         except (TypeError, ValueError):
@@ -408,7 +405,7 @@ class SafeController:
             if self.on_missed == "hold":
                 bad = ev
             dt_inner = self._budget_dt
-        fault = self._sample_fault(t, q.tolist(), dq.tolist())
+        fault = self._sample_fault(t, self._angles(q).tolist(), dq.tolist())
         if fault is None:
             self._q_good = q.copy()
         else:
@@ -480,10 +477,12 @@ class SafeController:
                 self._hold_t0 = t
                 self._event(t, "hold", cause.joint, cause.value, f"safe state after {cause.kind}: gravity "
                             "compensation of the believed model at the last good configuration")  # fmt: skip
-        g = pin.computeGeneralizedGravity(self.model, self.data, self._q_good).copy()
+        q_good = self._q_good
+        assert q_good is not None  # torque() raises on a bad first sample: never a hold without one
+        g = pin.computeGeneralizedGravity(self.model, self.data, q_good).copy()
         self._ran = False
         z = np.zeros(self.nv)
-        e = q_d - self._q_good if np.isfinite(q_d).all() else np.full(self.nv, np.nan)
+        e = self._coords.difference(q_good, q_d) if np.isfinite(q_d).all() else np.full(self.nv, np.nan)
         self._info = StepInfo(e, z, z, g, g, np.abs(g) > self.effort_limit, {"gravity": g})
         return g
 
@@ -537,19 +536,20 @@ class SafeController:
             sample: the desired effector state (:class:`~control.core.trajectories.CartesianSample`,
                 world frame).
         """
-        n = self.nv
+        n, nq = self.nv, self.model.nq
         qa, dqa = np.asarray(q, dtype=np.float64), np.asarray(dq, dtype=np.float64)
-        if qa.shape != (n,) or dqa.shape != (n,):
-            raise ShapeError(f"q, dq: expected shapes ({n},), got {qa.shape} and {dqa.shape}")
+        if qa.shape != (nq,) or dqa.shape != (n,):
+            raise ShapeError(f"q, dq: expected shapes ({nq},) and ({n},), got {qa.shape} and {dqa.shape}")
         z = np.zeros(n)
-        if self._sample_problem(qa.tolist(), dqa.tolist()) is not None:
+        if self._sample_problem(self._angles(qa).tolist(), dqa.tolist()) is not None:
             return (qa.copy() if self._q_good is None else self._q_good.copy()), z, z.copy(), 0
         try:
             g = guidance.update(qa, dqa, sample)
         except YoubotError as exc:
             self._pending = f"{type(exc).__name__}: {exc}"  # the event is counted by torque(), at its time
             return qa.copy(), z, z.copy(), 0
-        return qa + g.e_q, g.dq_d, g.ddq_d, int(g.status)
+        q_d = qa + g.e_q if self._coords.euclidean else guidance.target_configuration(qa, g.e_q)
+        return q_d, g.dq_d, g.ddq_d, int(g.status)
 
     # ------------------------------------------------------------------ views
     @property

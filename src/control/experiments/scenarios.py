@@ -213,7 +213,7 @@ def _flatcircle(robot: pin.RobotWrapper) -> Setup:
 
 def _frantic(robot: pin.RobotWrapper, tool: str | None = None) -> Setup:
     ref = frantic_reference(robot.model)
-    return Setup(ref, ref.q0.copy(), np.zeros(robot.model.nv), False)
+    return Setup(ref, ref.sample(0.0).q, np.zeros(robot.model.nv), False)  # q0: a configuration (nq,)
 
 
 #: The push of the ``hold`` scenario: 5 N sideways at the tool from 1 s to 1.5 s (world axes).
@@ -244,7 +244,7 @@ def _hold(robot: pin.RobotWrapper, tool: str | None = None) -> Setup:
             "max_speed_after_release_m_per_s": float(np.max(speed)),
         }
 
-    return Setup(Hold(q0), q0, np.zeros(model.nv), False, (push,), drift)
+    return Setup(Hold(q0, model.nv), q0, np.zeros(model.nv), False, (push,), drift)
 
 
 def _teach_build(robot: pin.RobotWrapper) -> Setup:

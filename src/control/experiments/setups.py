@@ -30,6 +30,7 @@ import youbot_model as ym
 from control.core.ik import solve_pose
 from control.core.trajectories import Circle, Excitation, JointSample
 from control.sim.simulation import Disturbance, SimResult
+from youbot_model.configuration import configuration, is_euclidean, tangent_limits
 from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import OptionError
 
@@ -138,20 +139,28 @@ def _is_youbot(model: pin.Model) -> bool:
 
 
 def _joint_space(model: pin.Model) -> None:
-    if model.nq != model.nv:
-        raise OptionError(f"a joint-space scenario needs one coordinate per joint (revolute or prismatic); "
-                          f"the model {model.name!r} has nq = {model.nq}, nv = {model.nv} (continuous or "
-                          "free joints)")  # fmt: skip
+    """Joint-space scenarios need one velocity per joint: revolute, prismatic or continuous."""
+    joints = zip(list(model.names)[1:], list(model.joints)[1:], strict=True)
+    bad = [(name, j.shortname()) for name, j in joints if j.nv != 1 or j.nq not in (1, 2)]
+    if bad:
+        raise OptionError(f"a joint-space scenario needs one-degree-of-freedom joints (revolute, prismatic "
+                          f"or continuous); the model {model.name!r} has joint {bad[0][0]!r} of type "
+                          f"{bad[0][1]} (nq = {model.nq}, nv = {model.nv})")  # fmt: skip
 
 
 def range_center(model: pin.Model) -> np.ndarray:
-    """The middle of every joint's position range [rad or m] (the neutral value of a joint with
-    an infinite limit): the start of the joint-space scenarios on an arm that is not the youBot.
+    """The middle of every joint's position range, a configuration (nq,) [rad or m] (the neutral
+    value of a joint with an infinite limit; a continuous joint at θ = 0, ``(cos, sin) = (1, 0)``):
+    the start of the joint-space scenarios on an arm that is not the youBot.
 
     Raises:
-        OptionError: the model has continuous or free joints (``nq != nv``).
+        OptionError: the model has a joint of several degrees of freedom (free, spherical, planar).
     """
     _joint_space(model)
+    if not is_euclidean(model):  # the middle of the bounded tangent coordinates, 0 on the others
+        lo, hi = tangent_limits(model)
+        finite = np.isfinite(lo) & np.isfinite(hi)
+        return configuration(model, 0.5 * (np.where(finite, lo, 0.0) + np.where(finite, hi, 0.0)))
     lo, hi = model.lowerPositionLimit, model.upperPositionLimit
     finite = np.isfinite(lo) & np.isfinite(hi)
     return np.where(finite, 0.5 * (np.where(finite, lo, 0.0) + np.where(finite, hi, 0.0)), pin.neutral(model))
@@ -169,10 +178,12 @@ def frantic_reference(model: pin.Model, seed: int = 0) -> Excitation:
     from rest over 1 s.
 
     On an arm that is not the youBot: around :func:`range_center`, |q̇| ≤ min(1, ½ of the
-    URDF's velocity limit) [rad/s or m/s], an infinite position limit taken as π from the centre.
+    URDF's velocity limit) [rad/s or m/s], an infinite position limit (a continuous joint's)
+    taken as π from the centre (:meth:`Excitation.within`; its ``q`` is then the (nq,)
+    configuration).
 
     Raises:
-        OptionError: the model has continuous or free joints (``nq != nv``).
+        OptionError: the model has a joint of several degrees of freedom (free, spherical, planar).
     """
     if not _is_youbot(model):
         return _any_arm_excitation(model, seed)
@@ -186,14 +197,10 @@ def frantic_reference(model: pin.Model, seed: int = 0) -> Excitation:
 
 
 def _any_arm_excitation(model: pin.Model, seed: int) -> Excitation:
-    q0 = range_center(model)
-    lo, hi = model.lowerPositionLimit.copy(), model.upperPositionLimit.copy()
-    lo[~np.isfinite(lo)] = q0[~np.isfinite(lo)] - np.pi
-    hi[~np.isfinite(hi)] = q0[~np.isfinite(hi)] + np.pi
     vlim = model.velocityLimit
     vmax = np.where(np.isfinite(vlim) & (vlim > 0.0), np.minimum(1.0, 0.5 * np.abs(vlim)), 1.0)
-    return Excitation(q0, lo, hi, vmax=vmax, amax=3.0, period=10.0, harmonics=5, seed=seed, margin=0.1,
-                      fade=1.0, fade_mode="warp")  # fmt: skip
+    return Excitation.within(model, vmax=vmax, amax=3.0, period=10.0, harmonics=5, q0=range_center(model),
+                             margin=0.1, seed=seed, fade=1.0, fade_mode="warp")  # fmt: skip
 
 
 #: Thesis-convention arm angles [deg] of the ``moderate`` excitation's centre (the fault matrix's
@@ -249,12 +256,19 @@ def moderate_reference(model: pin.Model, seed: int = 0) -> HeldJoints:
 
 
 class Hold:
-    """A constant joint reference at ``q`` [rad], at rest (a gravity-compensated arm has no goal)."""
+    """A constant joint reference at ``q`` [rad], at rest (a gravity-compensated arm has no goal).
 
-    def __init__(self, q: object):
+    Args:
+        q: the configuration held [rad or m].
+        nv: the velocity size (default ``len(q)``; a model with continuous joints: ``model.nv``,
+            its ``q`` having ``nq`` entries).
+    """
+
+    def __init__(self, q: object, nv: int | None = None):
         self.q = np.array(q, dtype=np.float64)
+        self.nv = self.q.size if nv is None else int(nv)
 
     def sample(self, t: float) -> JointSample:
-        """``q`` with zero velocity and acceleration, at any ``t`` [s]."""
-        z = np.zeros_like(self.q)
+        """``q`` with zero velocity and acceleration (nv,), at any ``t`` [s]."""
+        z = np.zeros(self.nv)
         return JointSample(self.q.copy(), z, z.copy())

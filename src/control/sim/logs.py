@@ -3,7 +3,8 @@
 Two layouts exist:
 
 * **closed loop** (:func:`control.experiments.scenarios.save`, ``youbot simulate <scenario> --out DIR``):
-  ``t`` (n,) [s]; ``q``, ``dq``, ``q_d``, ``dq_d``, ``ddq_d``, ``e`` (n, nv) [rad, rad/s, rad/s²];
+  ``t`` (n,) [s]; ``q``, ``q_d`` (n, nq) [rad] (configurations: ``nq = nv`` but for continuous
+  joints, ``(cos θ, sin θ)``), ``dq``, ``dq_d``, ``ddq_d``, ``e = q_d ⊖ q`` (n, nv) [rad, rad/s, rad/s²];
   ``tau`` and ``tau_<subnet>`` (n, nv) [N·m]; ``tool_pos``, ``tool_pos_d`` (n, 3) [m] and
   ``tool_rot``, ``tool_rot_d`` (n, 3, 3), world frame; ``status`` (n,); ``t_w`` (m,) [s] and
   ``weights`` (m, P); ``effort_limit`` (nv,) [N·m]; ``joint_names`` (nv,); ``base``, ``params``,
@@ -105,9 +106,10 @@ _KINEMATIC_RENAMES = {"p": "tool_pos", "R": "tool_rot", "p_d": "tool_pos_d", "R_
 _SIMULATED = ("tool_pos", "tool_rot", "p", "R", "tool_pos_d", "p_d", "q_d", "e")
 #: The fields of a recording taken over from a ``.npz`` file besides t, q, dq, tau, joint_names.
 _RECORDING_META = ("base", "params", "effort_limit")
-#: Fields with one row per sample of ``t`` and their trailing shape ("nv" = one column per joint).
+#: Fields with one row per sample of ``t`` and their trailing shape ("nv" = one column per joint,
+#: "nq" = per configuration coordinate: two for a continuous joint).
 _PER_SAMPLE: dict[str, tuple[object, ...]] = {
-    "q": ("nv",), "dq": ("nv",), "q_d": ("nv",), "dq_d": ("nv",), "ddq_d": ("nv",), "e": ("nv",),
+    "q": ("nq",), "dq": ("nv",), "q_d": ("nq",), "dq_d": ("nv",), "ddq_d": ("nv",), "e": ("nv",),
     "tau": ("nv",), "tool_pos": (3,), "tool_pos_d": (3,), "tool_rot": (3, 3), "tool_rot_d": (3, 3),
     "position_error": (3,), "orientation_error": (3,), "base_pose": (3,), "status": (),
 }  # fmt: skip
@@ -144,7 +146,11 @@ class Log:
             self._fail("t", f"expected a non-empty vector of times [s], got shape {t.shape}")
         if q.ndim != 2 or q.shape[1] < 1:
             self._fail("q", f"expected {FIELD_INFO['q']}, got shape {q.shape}")
-        self.nv = int(q.shape[1])
+        #: configuration coordinates (columns of q) and joints (columns of dq, tau, e): they differ
+        #: with continuous joints
+        self.nq = int(q.shape[1])
+        self.nv = next((int(a.shape[1]) for a in map(self.arrays.get, ("dq", "tau", "e"))
+                        if a is not None and a.ndim == 2), self.nq)  # fmt: skip
         self._check_rows()
         if not np.all(np.diff(t[np.isfinite(t)]) > 0):
             self._fail("t", "the sample times are not increasing")
@@ -235,19 +241,29 @@ class Log:
 
     def configurations(self, model: pin.Model, q: np.ndarray | None = None) -> np.ndarray:
         """The logged joint positions as full configurations of ``model`` (rows, model.nq) [rad]:
-        the log's columns placed by joint name, the other joints at the neutral configuration."""
+        the log's columns placed by joint name (one per joint, two for a continuous joint's
+        ``(cos θ, sin θ)``, or its angle [rad] in a log of one column per joint), the other
+        joints at the neutral configuration."""
         q = self.arrays["q"] if q is None else q
         out = np.tile(pin.neutral(model), (q.shape[0], 1))
-        for col, name in enumerate(self.joint_names):
+        col = 0
+        for name in self.joint_names:
             if not model.existJointName(name):
                 recorded = self._meta("robot")
                 hint = f"; the log is of the robot {recorded!r}: give its model (--robot)" if recorded else ""
                 self._fail("joint_names", f"joint {name!r} is not in the {self.model_label} "
                                           f"(joints: {', '.join(list(model.names)[1:])}){hint}")  # fmt: skip
             j = model.joints[model.getJointId(name)]
-            if j.nq != 1:
-                self._fail("joint_names", f"joint {name!r} has {j.nq} coordinates; expected 1")
-            out[:, j.idx_q] = q[:, col]
+            angle = j.nq == 2 and self.nq == self.nv  # a continuous joint logged as its angle [rad]
+            width = 1 if angle else j.nq
+            if j.nv != 1 or j.nq > 2 or col + width > q.shape[1]:
+                self._fail("joint_names", f"joint {name!r} has {j.nq} coordinates; expected 1 "
+                                          "(2: continuous)")  # fmt: skip
+            if angle:
+                out[:, j.idx_q], out[:, j.idx_q + 1] = np.cos(q[:, col]), np.sin(q[:, col])
+            else:
+                out[:, j.idx_q:j.idx_q + j.nq] = q[:, col:col + j.nq]
+            col += width
         return out
 
     def fill_tool_path(self) -> Log:
@@ -280,7 +296,7 @@ class Log:
             a = self.arrays.get(name)
             if a is None:
                 continue
-            want = tuple(self.nv if d == "nv" else d for d in tail)
+            want = tuple(self.nv if d == "nv" else self.nq if d == "nq" else d for d in tail)
             if a.ndim < 1 or a.shape[0] != n:
                 rows = a.shape[0] if a.ndim else 0
                 self._fail(name, f"has {rows} rows, expected {n} (one per entry of 't') — truncated or "

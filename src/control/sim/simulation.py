@@ -13,6 +13,12 @@ one (``.sample(t) -> CartesianSample``) steered through a :class:`control.core.g
 period with the torque held, log.  Jitter draws each period uniformly from ``period ± jitter``
 (seeded); the controller is told the true elapsed time.
 
+On a model with continuous joints (``nq != nv``) the configurations ``q``, ``q_d`` (the log's
+and the controller's) have ``nq`` entries and the errors ``e = q_d ⊖ q`` [rad]
+(``pinocchio.difference``: the log's ``e`` and the joint-error metrics) ``nv``; a Cartesian
+reference gives ``q_d = q ⊕ e_θ``, and the measurement noise and quantisation act on the joint
+angles.
+
 What keeps the loop cheap (the benchmark, ``youbot bench``, measures it): a joint reference
 with ``sample_many`` (:class:`~control.core.trajectories.Excitation`) is sampled in blocks of
 periods at once when the period has no jitter (the times are then known in advance; the
@@ -38,6 +44,7 @@ import pinocchio as pin
 from control.core.adaptive import SUBNET_TORQUES
 from control.core.controller import check_period
 from control.core.saturation import begin_run, end_run
+from youbot_model.configuration import JointCoordinates
 from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import OptionError
 from youbot_model.robots import tool_frame as resolve_tool_frame
@@ -188,7 +195,7 @@ def _desired(reference, guidance, t, q, dq, screen=None) -> tuple[np.ndarray, np
     if screen is not None:
         return (*screen(guidance, q, dq, s), s)
     g = guidance.update(q, dq, s)
-    return q + g.e_q, g.dq_d, g.ddq_d, int(g.status), s
+    return guidance.target_configuration(q, g.e_q), g.dq_d, g.ddq_d, int(g.status), s
 
 
 #: Periods sampled at once by :class:`_Blocks`.
@@ -252,7 +259,7 @@ def simulate(
         guidance: a ``JacobianGuidance`` for Cartesian references (with a
             :class:`~control.core.safety.SafeController`, the sample goes through its
             ``guided_targets``: a bad sample is screened before the guidance sees it).
-        q0, dq0: initial plant state [rad, rad/s]; default: on the reference at t = 0
+        q0, dq0: initial plant state [rad, rad/s] ((nq,), (nv,)); default: on the reference at t = 0
             (joint references only; Cartesian ones need q0).
         on_step: called as ``on_step(t, q, dq, tau)`` after every period with the *measured*
             state the controller saw at ``t`` and the torque it commanded (e.g. an observer).
@@ -276,18 +283,20 @@ def simulate(
     Returns:
         :class:`SimResult`.
     """
-    nv = plant.nv
+    nv, nq = plant.nv, getattr(plant, "nq", plant.nv)
+    coords = None if nq == nv else JointCoordinates(plant.true_model)  # continuous joints
+    diff = None if coords is None else coords.difference
     if q0 is None:
         if guidance is not None:
             raise OptionError("q0: a Cartesian reference needs the initial joint configuration")
         s0 = reference.sample(0.0)
         q0, dq0 = s0.q, s0.dq if dq0 is None else dq0
-    q0 = as_vector(q0, nv, "q0", "rad")
+    q0 = as_vector(q0, nq, "q0", "rad")
     dq0 = np.zeros(nv) if dq0 is None else as_vector(dq0, nv, "dq0", "rad/s")
     plant.reset(q0, dq0)
     cfg, rng = config, np.random.default_rng(config.seed)
     n_steps = math.ceil(cfg.duration / (cfg.period - cfg.jitter))
-    logger = _Logger(n_steps, nv, cfg, controller, plant)
+    logger = _Logger(n_steps, nv, cfg, controller, plant, coords)
     show = sys.stderr.isatty() if cfg.progress is None else cfg.progress
     bar = _progress(cfg.duration, show)
     vectorised = guidance is None and not cfg.jitter and hasattr(reference, "sample_many")
@@ -308,7 +317,7 @@ def simulate(
                 ev = events.pop(0)
                 plant.remove_payload() if ev.mass == 0 else plant.add_payload(ev.mass, ev.frame)
             q, dq = plant.q, plant.dq
-        q_m, dq_m = _measure(q, dq, cfg, rng) if noisy else (q, dq)
+        q_m, dq_m = _measure(q, dq, cfg, rng, coords) if noisy else (q, dq)
         if hooked:
             sample = (q_m, dq_m) if sensor is None else sensor(k, t, q_m, dq_m)
             if sample is not None:
@@ -337,7 +346,8 @@ def simulate(
         if on_step is not None:
             on_step(t, q_m, dq_m, tau_cmd)
         # max |q_d − q| on Python floats (as np.abs(q_d − q).max(), without three numpy calls)
-        err = list(map(abs, map(_sub, q_d.tolist(), q.tolist())))  # the true error (q_m may be a bad sample)
+        err = (list(map(abs, map(_sub, q_d.tolist(), q.tolist()))) if diff is None
+               else list(map(abs, diff(q, q_d).tolist())))  # the true error (q_m may be a bad sample)
         q_next = plant.q
         if not (_isfinite(sum(q_next.tolist()) + sum(err)) and max(err) < divergence):
             stable = False
@@ -366,10 +376,20 @@ _sub = operator.sub
 _isfinite = math.isfinite
 
 
-def _measure(q, dq, cfg: SimConfig, rng) -> tuple[np.ndarray, np.ndarray]:
-    if cfg.noise_q:
+def _measure(q, dq, cfg: SimConfig, rng, coords: JointCoordinates | None = None
+             ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """The measured state: noise and quantisation on the joint angles [rad] (``coords``: the
+    tangent coordinates of a model with continuous joints), noise on the velocities [rad/s]."""
+    if coords is not None and (cfg.noise_q or cfg.quantization):
+        th = coords.angles(q)
+        if cfg.noise_q:
+            th += rng.normal(0.0, cfg.noise_q, th.shape)
+        if cfg.quantization:
+            th = np.round(th / cfg.quantization) * cfg.quantization
+        q = coords.configuration(th)
+    if coords is None and cfg.noise_q:
         q = q + rng.normal(0.0, cfg.noise_q, q.shape)
-    if cfg.quantization:
+    if coords is None and cfg.quantization:
         q = np.round(q / cfg.quantization) * cfg.quantization
     if cfg.noise_dq:
         dq = dq + rng.normal(0.0, cfg.noise_dq, dq.shape)
@@ -394,11 +414,14 @@ class _Logger:
     sample was not given) always, the plant's when it has ``tool_poses``.
     """
 
-    def __init__(self, n_steps: int, nv: int, cfg: SimConfig, controller: Any, plant: Any = None):
+    def __init__(self, n_steps: int, nv: int, cfg: SimConfig, controller: Any, plant: Any = None,
+                 coords: JointCoordinates | None = None):  # fmt: skip
         n = n_steps // cfg.log_every + 2
         self.every, self.w_every = cfg.log_every, cfg.weight_log_every
         z = lambda *s: np.full((n, *s), np.nan)  # noqa: E731
-        self.a = {k: z(nv) for k in ("q", "dq", "q_d", "dq_d", "ddq_d", "tau")}
+        nq = nv if coords is None else coords.model.nq
+        self.a = {k: z(nq if k in ("q", "q_d") else nv) for k in ("q", "dq", "q_d", "dq_d", "ddq_d", "tau")}
+        self._coords = coords
         self.a.update(t=z(), tool_pos=z(3), tool_rot=z(3, 3), tool_pos_d=z(3), tool_rot_d=z(3, 3),
                       status=np.zeros(n, dtype=np.int64))  # fmt: skip
         a = self.a
@@ -484,7 +507,10 @@ class _Logger:
         self._fill_poses(m)
         log = {key: v[:m] for key, v in self.a.items()}
         log.update({f"tau_{name}": v[:m] for name, v in self.sub.items()})
-        log["e"] = log["q_d"] - log["q"]
+        c = self._coords
+        log["e"] = (log["q_d"] - log["q"] if c is None else  # q_d ⊖ q (NaN rows: not logged)
+                    np.array([c.difference(q, qd) for q, qd in zip(log["q"], log["q_d"], strict=True)])
+                    .reshape(m, self.a["dq"].shape[1]))  # fmt: skip
         log["t_w"] = np.array(self.t_w)
         log["weights"] = np.array(self.w) if self.w else np.zeros((0, 0))
         if self.effort is not None:

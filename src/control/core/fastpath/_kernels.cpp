@@ -599,6 +599,13 @@ class AdaptiveKernel {
 
   int rows() const { return record_ ? (nn_ ? ROWS_SUBNETS_NN : ROWS_SUBNETS) : ROWS_PLAIN; }
 
+  // K_v = k M̂(q) + diag(kd): the damping part of the feedback (control/core/arm_gains.py), (nv,) finite >= 0
+  void set_damping_gain(const VectorXd &kd) {
+    check_size(kd.size(), n_, "damping gain");
+    if (!kd.allFinite() || (kd.array() < 0.0).any()) bad_value("damping gain: expected finite values >= 0");
+    kd_ = kd;
+  }
+
   // The learned residual subnet (control/core/adaptive.py: the forward pass and the weight
   // update of AdaptiveController's network): f̂ = Ŵᵀσ(V̂ᵀx̄), the Lewis–Yeşildirek–Liu laws.  W (L+1, n) and V (5n+1, L) are
   // the controller's C-contiguous float64 arrays, updated in place (references kept here, their
@@ -703,6 +710,7 @@ class AdaptiveKernel {
     Kv_.triangularView<Eigen::Upper>() = gain_data_.M.triangularView<Eigen::Upper>();
     Kv_.triangularView<Eigen::StrictlyLower>() = gain_data_.M.transpose().triangularView<Eigen::StrictlyLower>();
     Kv_ *= kv_;
+    if (kd_.size()) Kv_.diagonal() += kd_;
     // thesis eq. (43): e, ė, r = Λe + ė, q̇_r = q̇_d + Λe, q̈_r = q̈_d + Λė
     e_ = qd_ - q_;
     de_ = dqd_ - dq_;
@@ -862,6 +870,7 @@ class AdaptiveKernel {
   bool adapt_, project_, saturate_;
   VectorXd gamma_, lo_, hi_, limit_;
   MatrixXd Y_, YM_, YC_, YG_, Kv_;
+  VectorXd kd_;  // diag of the damping part of K_v (empty: none)
   VectorXd q_, dq_, qd_, dqd_, ddqd_, e_, de_, r_, dqr_, ddqr_, sgn_, tm_, tf_, tfb_, dem_, tau_, ru_, vb_, z_, sat_, part_;
   VectorXd grad_, buf_, dtg_;
   double dt_last_ = std::nan("");
@@ -1319,6 +1328,7 @@ PYBIND11_MODULE(_ext, m) {
                     const VectorXd &, const VectorXd &, const VectorXd &, const VectorXd &>())
       .def_property_readonly("rows", checked(&AdaptiveKernel::rows, "AdaptiveKernel"))
       .def("set_nn", checked(&AdaptiveKernel::set_nn, "AdaptiveKernel"))
+      .def("set_damping_gain", checked(&AdaptiveKernel::set_damping_gain, "AdaptiveKernel"))
       .def("step", checked(&AdaptiveKernel::step, "AdaptiveKernel"));
   py::class_<GuidanceKernel>(m, "GuidanceKernel")
       .def(py::init<const Spec &, int, const RowMat &, const VectorXd &, double, double, int, double, const VectorXd &,

@@ -5,7 +5,7 @@ refines the adaptive weights: a Swevers-style finite Fourier series per joint (S
 Tükel, De Schutter and Van Brussel 1997, "Optimal robot excitation and identification") whose
 position, velocity and acceleration stay inside given limits for *all* times, by analytic
 bounds.  It returns :class:`~control.core.trajectories.samples.JointSample` (one time, or many at
-once).
+once); :meth:`Excitation.within` builds one inside a model's limits, continuous joints included.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import numpy as np
 from control.core.trajectories.checks import as_limits, as_nonnegative, as_time
 from control.core.trajectories.profiles import cell_maxima, smooth_step
 from control.core.trajectories.samples import JointSample
+from youbot_model.configuration import JointCoordinates
 from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError, UnknownNameError
 from youbot_model.validation import as_positive, as_seed, as_vector, is_integer
 
@@ -81,6 +82,9 @@ class Excitation:
         margin: fraction of each joint range kept free at both ends, in [0, 0.5).
         fade: fade-in duration >= 0 [s].
         fade_mode: ``"window"`` or ``"warp"`` (see above).
+
+    :meth:`within` builds the excitation of a Pinocchio model (any joints, continuous ones
+    included) from its limits.
 
     Attributes:
         a, b: the scaled coefficients (n, L) [rad/s].
@@ -168,6 +172,71 @@ class Excitation:
         self._A, self._B = self.a / self._wl, self.b / self._wl  # (n, L) [rad]
         self._Aw, self._Bw = self.a * self._wl, self.b * self._wl  # (n, L) [rad/s²]
         self.position_bound, self.velocity_bound, self.acceleration_bound = (k * P, k * V, k * A)
+        self._coords: JointCoordinates | None = None  # set by within() for a model with nq != nv
+
+    @classmethod
+    def within(
+        cls,
+        model: object,
+        vmax: object,
+        amax: object,
+        period: float = 10.0,
+        harmonics: int = 5,
+        *,
+        q0: object = None,
+        margin: float = 0.1,
+        seed: int = 0,
+        fade: float = 1.0,
+        fade_mode: str = "window",
+    ) -> Excitation:
+        """The excitation of a Pinocchio model inside its limits, continuous joints included.
+
+        The series runs on the model's nv tangent coordinates θ
+        (:func:`youbot_model.configuration.angles`: the joint position of a revolute or
+        prismatic joint [rad or m], the angle of a continuous one [rad]).  Their bounds are
+        :func:`youbot_model.configuration.tangent_limits`, each infinite bound (a continuous
+        joint's) taken as π from ``q0``: with the constructor's ``margin`` of the 2π span at both
+        ends, a continuous joint swings up to ``±π (1 − 2 margin)`` around ``q0`` and may cross
+        ±π.  On a model with ``nq != nv``, ``sample(t).q`` and ``sample_many(times).q`` are (nq,)
+        and (N, nq) configurations (``(cos θ, sin θ)`` on continuous joints), ``dq`` and ``ddq``
+        (nv,) [rad/s, rad/s²]; on a model with ``nq == nv`` the excitation is the constructor's
+        with ``lower``/``upper`` the model's limits (infinite ones at ``q0 ∓ π``), the same
+        numbers.  The attributes ``q0``, ``lower``, ``upper`` are tangent coordinates (nv,).
+
+        Args:
+            model: a ``pinocchio.Model`` or ``RobotWrapper``.
+            vmax, amax, period, harmonics, margin, seed, fade, fade_mode: as for the constructor.
+            q0: the centre, an (nq,) configuration or (nv,) tangent coordinates [rad or m];
+                default the middle of each finite range (0 on a continuous joint).
+
+        Example::
+
+            robot = youbot_model.load_robot("tests/data/continuous_arm.urdf")
+            ref = Excitation.within(robot.model, vmax=1.0, amax=3.0, period=10.0)
+            s = ref.sample(2.5)            # s.q (nq,) = 6: (cos, sin) of base yaw and wrist roll
+            youbot_model.configuration.angles(robot.model, s.q)   # the 4 joint angles [rad]
+
+        Raises:
+            ShapeError: ``q0`` of neither length.  OptionError, NonFiniteError: as the constructor.
+        """
+        coords = JointCoordinates(model)
+        m = coords.model
+        lo, hi = coords.lower.copy(), coords.upper.copy()
+        if q0 is None:
+            finite = np.isfinite(lo) & np.isfinite(hi)
+            theta0 = 0.5 * (np.where(finite, lo, 0.0) + np.where(finite, hi, 0.0))
+        else:
+            size = np.size(q0) if isinstance(q0, (list, tuple, np.ndarray)) else -1
+            if size not in (m.nq, m.nv):
+                raise ShapeError(f"q0: expected a configuration of shape ({m.nq},) or tangent coordinates "
+                                 f"of shape ({m.nv},) [rad or m], got {q0!r:.80}")  # fmt: skip
+            theta0 = (coords.angles(as_vector(q0, m.nq, "q0", "rad or m")) if size == m.nq
+                      else as_vector(q0, m.nv, "q0", "rad or m"))  # fmt: skip
+        lo = np.where(np.isfinite(lo), lo, theta0 - math.pi)
+        hi = np.where(np.isfinite(hi), hi, theta0 + math.pi)
+        ex = cls(theta0, lo, hi, vmax, amax, period, harmonics, seed, margin, fade, fade_mode=fade_mode)
+        ex._coords = None if coords.euclidean else coords
+        return ex
 
     def _unit_bounds(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Bounds of |q − q0|, |q̇|, |q̈| for all t, for coefficients a, b (see the class docstring)."""
@@ -221,7 +290,8 @@ class Excitation:
         return self.q0 + g, dg * w, ddg * (w * w) + dg * dw
 
     def sample(self, t: float) -> JointSample:
-        """The desired joint state at time ``t`` [s]: ``q`` [rad], ``dq`` [rad/s], ``ddq`` [rad/s²]."""
+        """The desired joint state at time ``t`` [s]: ``q`` [rad], ``dq`` [rad/s], ``ddq`` [rad/s²]
+        (``q`` a configuration of ``nq`` entries for :meth:`within` a model with ``nq != nv``)."""
         t = as_time(t)
         F = self.fade
         warp = F > 0.0 and self.fade_mode == "warp"
@@ -236,9 +306,12 @@ class Excitation:
         g = self._A @ sn + self._B @ (1.0 - cs)
         dg = self.a @ cs + self.b @ sn
         ddg = self._Bw @ cs - self._Aw @ sn
+        c = self._coords
         if warp:
-            return JointSample(self.q0 + g, w * dg, (w * w) * ddg + dw * dg)
-        return JointSample(self.q0 + w * g, dw * g + w * dg, ddw * g + 2.0 * dw * dg + w * ddg)
+            q, dq, ddq = self.q0 + g, w * dg, (w * w) * ddg + dw * dg
+        else:
+            q, dq, ddq = self.q0 + w * g, dw * g + w * dg, ddw * g + 2.0 * dw * dg + w * ddg
+        return JointSample(q if c is None else c.configuration(q), dq, ddq)
 
     def sample_many(self, times: object) -> JointSample:
         """:meth:`sample` at many times (N,) [s] at once: fields of shape (N, n)."""
@@ -250,4 +323,5 @@ class Excitation:
             raise ShapeError(f"times: expected a vector of times [s], got shape {ts.shape}")
         if not np.all(np.isfinite(ts)):
             raise NonFiniteError(f"times: expected finite times [s], got {np.array2string(ts)}")
-        return JointSample(*self._eval(ts))
+        q, dq, ddq = self._eval(ts)
+        return JointSample(q if self._coords is None else self._coords.configuration(q), dq, ddq)

@@ -87,7 +87,8 @@ class Case:
         q_c = arm_pose(m, CIRCLE_START_DEG) if m.existJointName(ym.ARM_JOINTS[0]) else range_center(m)
         k = np.arange(N)[:, None]
         j = np.arange(m.nv)[None, :]
-        self.q = q_c + 0.05 * np.sin(2 * np.pi * k / N * (1 + j))
+        dev = 0.05 * np.sin(2 * np.pi * k / N * (1 + j))  # (N, nv) about q_c, in the tangent space
+        self.q = np.array([pin.integrate(m, q_c, v) for v in dev]) if m.nq != m.nv else q_c + dev
         self.dq = 0.2 * np.cos(2 * np.pi * k / N * (1 + j) + j)
         self.samples = []
         d = self.data
@@ -109,8 +110,9 @@ class Case:
         self.targets = []  # (q_d, dq_d, ddq_d) of the guidance at each state
         for q, dq, s in zip(self.q_list, self.dq_list, self.samples, strict=True):
             res = self.guidance.update(q, dq, s)
-            self.targets.append((q + res.e_q, res.dq_d, res.ddq_d))
-        self.pm = poe.extract(m, tool)
+            self.targets.append((self.guidance.target_configuration(q, res.e_q), res.dq_d, res.ddq_d))
+        #: the PoE model of the numpy formulas (None: a joint they do not represent, e.g. continuous)
+        self.pm = poe.extract(m, tool) if all(j.nq == 1 for j in m.joints[1:]) else None
         self.plants: dict[str, Any] = {}
         from control.sim.plants import MuJoCoPlant, PinocchioPlant
 
@@ -121,5 +123,6 @@ class Case:
 
 
 def hold_torque(m: pin.Model, d: pin.Data, q: np.ndarray, dq: np.ndarray, q_t: np.ndarray) -> np.ndarray:
-    """g + M (ω² (q_t − q) − 2ω q̇), ω = 20 rad/s: keeps the plants near the cycle of states."""
-    return pin.computeGeneralizedGravity(m, d, q) + pin.crba(m, d, q) @ (400.0 * (q_t - q) - 40.0 * dq)
+    """g + M (ω² (q_t ⊖ q) − 2ω q̇), ω = 20 rad/s: keeps the plants near the cycle of states."""
+    e = q_t - q if m.nq == m.nv else pin.difference(m, q, q_t)
+    return pin.computeGeneralizedGravity(m, d, q) + pin.crba(m, d, q) @ (400.0 * e - 40.0 * dq)

@@ -47,7 +47,7 @@ def profile_report(case: Case, top: int, sim_duration: float) -> str:
     for i in range(3000):
         q, dq = qs[i % N], dqs[i % N]
         res = g.update(q, dq, ss[i % N])
-        ctrl.torque(q, dq, q + res.e_q, res.dq_d, res.ddq_d, PERIOD)
+        ctrl.torque(q, dq, g.target_configuration(q, res.e_q), res.dq_d, res.ddq_d, PERIOD)
     pr.disable()
     text.write(f"--- cProfile: 3000 control steps, {case.base} (top {top} by own time)\n")
     pstats.Stats(pr, stream=text).sort_stats("tottime").print_stats(top)

@@ -37,7 +37,7 @@ def time_fast(case: Case, n: int, warmup: int) -> dict[str, dict[str, float]]:
     def step(i: int, c: AdaptiveController = ctrl, g: JacobianGuidance = g) -> None:
         q, dq = qs[i % N], dqs[i % N]
         res = g.update(q, dq, ss[i % N])
-        c.torque(q, dq, q + res.e_q, res.dq_d, res.ddq_d, PERIOD)
+        c.torque(q, dq, g.target_configuration(q, res.e_q), res.dq_d, res.ddq_d, PERIOD)
 
     loop = case.loop
     out["control_step"] = time_both(lambda i: loop.step(qs[i % N], dqs[i % N], ss[i % N], PERIOD), n,

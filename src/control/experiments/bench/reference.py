@@ -45,6 +45,7 @@ class ReferenceStep:
     def __init__(self, case: Case, ctrl: AdaptiveController, pm: poe.PoEModel):
         self.pm, self.ctrl = pm, ctrl
         self.lam, self.kv = ctrl.gains.lam, ctrl.gains.kv
+        self.kd = ctrl.damping_gain.copy()  # K_v = k M + diag(kd) (control.core.arm_gains)
         self.width = ctrl.options.coulomb_width
         self.limit = ctrl.effort_limit
         self.eps, self.lmax = case.guidance.damping
@@ -83,7 +84,7 @@ class ReferenceStep:
         M, C, g = lagrange.dynamics_matrices(self.pm, q, dq)
         th = np.tanh(dq_d / self.width)
         f = self.theta_f
-        tau = M @ ddq_r + C @ dq_r + g + dq_d * f[:n] + th * f[n:] + self.kv * (M @ r)
+        tau = M @ ddq_r + C @ dq_r + g + dq_d * f[:n] + th * f[n:] + self.kv * (M @ r) + self.kd * r
         sat = np.abs(tau) > self.limit
         tau = np.clip(tau, -self.limit, self.limit)
         if not self.adapt:
@@ -122,6 +123,8 @@ def time_reference(case: Case, n: int, warmup: int) -> tuple[dict[str, dict[str,
     ``plant_step``), ``n`` calls each after ``warmup`` (wall time), and their :func:`agreement`
     with the fast ones."""
     pm, m, d = case.pm, case.model, case.data
+    if pm is None:
+        raise ValueError("the numpy formulas need a model of revolute and prismatic joints (case.pm is None)")
     qs, dqs, ss, N = case.q_list, case.dq_list, case.samples, case.N
     ctrl = AdaptiveController(m, init=perturbed_model(m, 0.5, 0), record_subnets=False)
     ref = ReferenceStep(case, ctrl, pm)
@@ -151,6 +154,7 @@ def time_reference(case: Case, n: int, warmup: int) -> tuple[dict[str, dict[str,
 def agreement(case: Case, ref: ReferenceStep) -> dict[str, float]:
     """Max relative differences fast vs reference (torque with adaptation off, J̇q̇, regressor)."""
     m, d, fid, pm = case.model, case.data, case.fid, case.pm
+    assert pm is not None  # time_reference checked it
     ctrl = AdaptiveController(m, adapt=False, record_subnets=False, effort_limit=np.full(m.nv, 1e9))
     ref = ReferenceStep(case, ctrl, pm)
     ref.limit = ctrl.effort_limit

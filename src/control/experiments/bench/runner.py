@@ -80,7 +80,8 @@ def run(quick: bool = False, repeat: int | None = None, sim_duration: float | No
         say(f"timing base={base} ..." if arm is None else f"timing {base} ...")
         case = Case(base, with_mj, 64 if quick else 1000, robot=arm, tool=tool)
         fast = time_fast(case, n, warmup)
-        ref, agree = time_reference(case, n_ref, max(2, warmup // 10))
+        ref, agree = (time_reference(case, n_ref, max(2, warmup // 10)) if case.pm is not None
+                      else ({}, None))  # the numpy formulas do not model continuous joints
         results["models"][base] = {"nv": case.nv, "fast": fast, "reference": ref, "agreement": agree}
         if profile and base == bases[0]:
             results["profile"] = profile_report(case, profile, min(dur, 2.0))
@@ -105,16 +106,17 @@ def _headline(res: dict[str, Any]) -> dict[str, Any]:
         r = res["models"].get(base)
         if r is None:
             continue
-        f, ref = r["fast"], r["reference"]
+        f, ref = r["fast"], r["reference"] or None
         out[f"{prefix}control_step_us_median"] = f["control_step"]["median_us"]
         out[f"{prefix}control_step_us_p99"] = f["control_step"]["p99_us"]
         out[f"{prefix}control_step_subnets_us_median"] = f["control_step_subnets"]["median_us"]
         out[f"{prefix}control_step_nn_us_median"] = f["control_step_nn"]["median_us"]
         out[f"{prefix}nn_step_ratio"] = f["control_step_nn"]["median_us"] / f["control_step"]["median_us"]
         out[f"{prefix}nn_torque_ratio"] = f["torque_nn"]["median_us"] / f["torque"]["median_us"]
-        out[f"{prefix}reference_step_us_median"] = ref["control_step"]["median_us"]
-        out[f"{prefix}speedup_vs_reference"] = (ref["control_step"]["median_us"]
-                                                / f["control_step"]["median_us"])  # fmt: skip
+        if ref is not None:
+            out[f"{prefix}reference_step_us_median"] = ref["control_step"]["median_us"]
+            out[f"{prefix}speedup_vs_reference"] = (ref["control_step"]["median_us"]
+                                                    / f["control_step"]["median_us"])  # fmt: skip
         out[f"{prefix}control_step_python_us_median"] = f["control_step_python"]["median_us"]
         for key in ("guidance", "torque", "regressor", "kinematics", "plant_step_pinocchio",
                     "plant_step_mujoco", "guidance_python", "torque_python",
@@ -122,8 +124,9 @@ def _headline(res: dict[str, Any]) -> dict[str, Any]:
             if key in f:
                 out[f"{prefix}{key}_us_median"] = f[key]["median_us"]
                 out[f"{prefix}{key}_us_p99"] = f[key]["p99_us"]
-        for key in ("regressor", "kinematics", "plant_step"):
-            out[f"{prefix}reference_{key}_us_median"] = ref[key]["median_us"]
+        if ref is not None:
+            for key in ("regressor", "kinematics", "plant_step"):
+                out[f"{prefix}reference_{key}_us_median"] = ref[key]["median_us"]
     sim = res["simulation"]
     out["sim_realtime_factor"] = sim["pinocchio"]["realtime_factor"]
     out["sim_realtime_factor_mujoco"] = sim["mujoco"]["realtime_factor"] if "mujoco" in sim else None
@@ -171,15 +174,18 @@ def report(res: dict[str, Any]) -> str:
             py = f.get(f"{key}_python")
             row += (f"  {py['median_us']:6.1f} {py['median_us'] / s['median_us']:5.1f}x" if py
                     else " " * 15)  # fmt: skip
-            if rkey is not None:
+            if rkey is not None and ref:
                 rs = ref[rkey]
                 if is_noisy(rs):
                     noisy.append(f"{base}/reference {rkey}")
                 row += f"   {rs['median_us']:10.1f} {rs['median_us'] / s['median_us']:7.1f}x"
             lines.append(row + flag)
         a = r["agreement"]
-        lines.append(f"  fast vs reference (max relative difference): guidance {a['guidance']:.1e}, "
-                     f"torque {a['torque']:.1e}, J̇q̇ {a['kinematics']:.1e} (absolute)")  # fmt: skip
+        if a is None:
+            lines.append("  (no numpy formulas: they model revolute and prismatic joints only)")
+        else:
+            lines.append(f"  fast vs reference (max relative difference): guidance {a['guidance']:.1e}, "
+                         f"torque {a['torque']:.1e}, J̇q̇ {a['kinematics']:.1e} (absolute)")  # fmt: skip
     sim = res["simulation"]
     lines.append("")
     on = f" on {res['robot']}" if "robot" in res else ""

@@ -1,8 +1,9 @@
 """The control step across arms: how its cost grows with the number of joints, against its floor.
 
 ``youbot bench --scaling`` (:mod:`control.apps.bench`) times, for each model of :data:`MODELS`
-(5, 6, 7, 8 and 10 joints: the youBot's arm, the UR5, the xArm7, the youBot on its planar base
-and the xArm7 on the same planar base, :func:`youbot_model.with_planar_base`), on the states of a
+(5, 6, 7, 8 and 10 joints: the youBot's arm, the UR5 and the SO-100, the Panda and the xArm7,
+the youBot on its planar base and the xArm7 on the same planar base,
+:func:`youbot_model.with_planar_base`), on the states of a
 :class:`~control.experiments.bench.cases.Case` (near the circles' start pose for the youBot, the
 middle of the joint ranges for another arm; the mobile models' guidance solves every joint,
 ``base="freedoms"``):
@@ -60,11 +61,14 @@ class ScalingModel(NamedTuple):
     planar: bool = False
 
 
-#: The models, by number of joints: 5 (the youBot's arm), 6 (UR5), 7 (xArm7), 8 (the youBot on
-#: its planar base) and 10 (the xArm7 on the same planar base: base_x, base_y, base_yaw).
+#: The models, by number of joints: 5 (the youBot's arm), 6 (UR5, SO-100), 7 (Panda, xArm7), 8
+#: (the youBot on its planar base) and 10 (the xArm7 on the same planar base: base_x, base_y,
+#: base_yaw).
 MODELS = (
     ScalingModel("youBot arm", "youbot"),
     ScalingModel("UR5", "ur5"),
+    ScalingModel("SO-100", "so100"),
+    ScalingModel("Panda", "panda"),
     ScalingModel("xArm7", "xarm7"),
     ScalingModel("youBot on its planar base", "youbot", planar=True),
     ScalingModel("xArm7 on a planar base", "xarm7", planar=True),
@@ -101,7 +105,7 @@ def _timers(case: Case) -> dict[str, Callable[[int], object]]:
     def composed(i: int, c: AdaptiveController = c, g: JacobianGuidance = g) -> None:
         q, dq = qs[i % N], dqs[i % N]
         res = g.update(q, dq, ss[i % N])
-        c.torque(q, dq, q + res.e_q, res.dq_d, res.ddq_d, PERIOD)
+        c.torque(q, dq, g.target_configuration(q, res.e_q), res.dq_d, res.ddq_d, PERIOD)
 
     def kinematics(i: int) -> None:
         pin.computeJointJacobians(m, d, qs[i % N])

@@ -105,7 +105,8 @@ def bound_noise(ctx: Context, f: Fault) -> tuple[float, str]:
     L = ctx.loop
     a, b = L.lam + L.k, L.lam * L.k
     sigma1 = L.l2 * math.hypot(b * sq, a * sdq)  # the first derivation's: one mode, P = I
-    sig, l1, rho = noise_propagation(ctx.truth, ctx.believed, ctx.Q, L.lam, L.k, ctx.period, sq, sdq)
+    sig, l1, rho = noise_propagation(ctx.truth, ctx.believed, ctx.Q, L.lam, L.k, ctx.period, sq, sdq,
+                                     damping_gain=getattr(ctx.safety.controller, "damping_gain", None))
     if rho >= 1.0:
         return 0.0, f"the coupled sampled loop is unstable somewhere on the reference (ρ = {rho:.3f})"
     per = SIGMAS * sig + l1 * dq / 2

@@ -18,6 +18,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from control.core.arm_gains import sampled_arm_matrices
 from control.core.gains import sampled_error_matrix
 from youbot_model.dynamics import symmetrised
 
@@ -78,7 +79,8 @@ def sampled_loop(lam: float, k: float, period: float, delay: int = 0) -> Loop:
 
 
 def noise_propagation(truth: pin.Model, believed: pin.Model, Q: np.ndarray, lam: float, k: float,
-                      period: float, sigma_q: float, sigma_dq: float, every: int = 20
+                      period: float, sigma_q: float, sigma_dq: float, every: int = 20,
+                      damping_gain: np.ndarray | None = None
                       ) -> tuple[np.ndarray, np.ndarray, float]:  # fmt: skip
     """The feedback noise through the *coupled* sampled loop, frozen at each configuration of ``Q``.
 
@@ -93,6 +95,12 @@ def noise_propagation(truth: pin.Model, believed: pin.Model, Q: np.ndarray, lam:
     |n_q| ≤ 1 the ℓ1 norm of the impulse response from n_q to e.  With P = I both reduce to the one
     decoupled mode of :func:`sampled_loop` (σ_e = ‖g‖₂·√((b σ_q)² + (a σ_q̇)²), λk‖g‖₁).
 
+    With the damping part of the feedback (``damping_gain`` g: K_v = k M̂ + diag(g),
+    :mod:`control.core.arm_gains`) the feedback torque is F x_m, F = [b M̂ + λ G_d, a M̂ + G_d]
+    (G_d = diag g), and the true arm with its viscous friction D (``truth.damping``) is discretised
+    exactly (:func:`control.core.arm_gains.sampled_arm_matrices`): A = A_d − B_d F, B = B_d F.
+    With g = 0 and D = 0 this is the formula above.
+
     Returns:
         (nv,) σ_e per joint [rad] (max over ``Q[::every]``), (nv,) ℓ1 gain per joint from a bounded
         position error on every joint [rad per rad], and the largest spectral radius of A (≥ 1:
@@ -100,26 +108,26 @@ def noise_propagation(truth: pin.Model, believed: pin.Model, Q: np.ndarray, lam:
     """
     from scipy.linalg import solve_discrete_lyapunov
 
-    n, T = truth.nv, period
+    n = truth.nv
     a, b = lam + k, lam * k
-    eye, zero = np.eye(n), np.zeros((n, n))
-    Phi = np.block([[eye, T * eye], [zero, eye]])
-    G = np.vstack([T * T / 2 * eye, T * eye])
+    Gd = np.diag(np.zeros(n) if damping_gain is None else np.asarray(damping_gain, dtype=np.float64))
+    D = np.maximum(np.asarray(truth.damping, dtype=np.float64), 0.0)
     W = np.diag(np.r_[np.full(n, sigma_q**2), np.full(n, sigma_dq**2)])
     d0, d1 = truth.createData(), believed.createData()
     sigma, l1, rho = np.zeros(n), np.zeros(n), 0.0
     for q in Q[::every]:
-        P = np.linalg.solve(symmetrised(pin.crba(truth, d0, q)), symmetrised(pin.crba(believed, d1, q)))
-        K = np.hstack([b * P, a * P])
-        A = Phi - G @ K
+        M, M_hat = symmetrised(pin.crba(truth, d0, q)), symmetrised(pin.crba(believed, d1, q))
+        Ad, Bd = sampled_arm_matrices(M, D, period)
+        F = np.hstack([b * M_hat + lam * Gd, a * M_hat + Gd])
+        A = Ad - Bd @ F
         r = float(np.abs(np.linalg.eigvals(A)).max())
         rho = max(rho, r)
         if r >= 1.0:
             continue
-        B = G @ K
+        B = Bd @ F
         X = solve_discrete_lyapunov(A, B @ W @ B.T)
         sigma = np.maximum(sigma, np.sqrt(np.diag(X)[:n]))
-        x, acc = G @ (b * P), np.zeros((n, n))  # the response to a unit n_q on each joint
+        x, acc = Bd @ F[:, :n], np.zeros((n, n))  # the response to a unit n_q on each joint
         for _ in range(math.ceil(math.log(1e-12) / math.log(r)) + 10):
             acc += np.abs(x[:n])
             x = A @ x

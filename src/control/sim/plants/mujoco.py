@@ -41,6 +41,10 @@ class MuJoCoPlant(Plant):
       the remaining joints must be the Pinocchio model's, one to one (:class:`DescriptionError`
       otherwise).  The mass matrix
       and gravity torque are compared with Pinocchio's at construction (relative 1e-6).
+    * Continuous joints (Pinocchio's ``JointModelRUB*``: ``q`` holds ``(cos θ, sin θ)``) are
+      MuJoCo's unlimited hinges (what MuJoCo makes of a URDF ``continuous`` joint): :attr:`q`
+      reads ``(cos θ, sin θ)`` of the hinge angle, :meth:`reset` writes ``atan2(sin, cos)``;
+      their friction is the same (``damping``, ``friction``), and they have no end stops.
     * Contacts are disabled (the links would collide with each other), so is MuJoCo's silent
       reset to ``qpos0`` on a bad acceleration (:meth:`step` raises instead).  Joint limits stay
       active: the end stops of the real arm (MuJoCo's soft limit constraints).
@@ -111,8 +115,6 @@ class MuJoCoPlant(Plant):
             raise OptionError("MuJoCoPlant needs the URDF: pass a youbot_model.load() robot or urdf=PATH")
         if not path.is_file():
             raise DescriptionError(path, "no such URDF file")
-        if model.nq != model.nv:
-            raise DescriptionError(path, "MuJoCoPlant supports revolute and prismatic joints only")
         super().__init__(model, tool_frame, friction_scale, robot_or_urdf)
         self._urdf = path
         self._max_h = as_bounded_positive(timestep, "timestep", "s", MAX_DT)
@@ -168,24 +170,52 @@ class MuJoCoPlant(Plant):
                 f"{sorted(set(pin_names) - set(mj_names))}",
             )
         qadr, dadr = np.zeros(model.nq, dtype=np.intp), np.zeros(model.nv, dtype=np.intp)
-        ok_types = (int(mj.mjtJoint.mjJNT_HINGE), int(mj.mjtJoint.mjJNT_SLIDE))
+        hinge = int(mj.mjtJoint.mjJNT_HINGE)
+        ok_types = (hinge, int(mj.mjtJoint.mjJNT_SLIDE))
+        flat: list[tuple[int, int]] = []  # (Pinocchio q index, MuJoCo qpos address): q = qpos
+        circle: list[tuple[int, int]] = []  # the same of continuous joints: q = (cos, sin) of qpos
         for j in range(1, model.njoints):
-            name = model.names[j]
+            name, pj = model.names[j], model.joints[j]
             jm = m.joint(name)
-            if int(m.jnt_type[jm.id]) not in ok_types or model.joints[j].nq != 1:
+            continuous = pj.nq == 2 and pj.nv == 1 and int(m.jnt_type[jm.id]) == hinge
+            if int(m.jnt_type[jm.id]) not in ok_types or (pj.nq != 1 and not continuous):
                 raise DescriptionError(path, f"joint {name!r}: only 1-dof hinge/slide joints supported")
             if np.any(m.jnt_pos[jm.id] != 0.0):
                 raise DescriptionError(path, f"joint {name!r}: MuJoCo joint not at its body's origin")
-            qadr[model.joints[j].idx_q] = m.jnt_qposadr[jm.id]
-            dadr[model.joints[j].idx_v] = m.jnt_dofadr[jm.id]
+            qadr[pj.idx_q:pj.idx_q + pj.nq] = m.jnt_qposadr[jm.id]
+            dadr[pj.idx_v] = m.jnt_dofadr[jm.id]
+            (circle if continuous else flat).append((pj.idx_q, int(m.jnt_qposadr[jm.id])))
         self._identity = bool(np.array_equal(qadr, np.arange(m.nq)) and np.array_equal(dadr, np.arange(m.nv)))
         self._qadr, self._dadr = qadr, dadr
+        #: continuous joints: (Pinocchio flat q indices, their qpos, cos indices, their qpos), else None
+        self._circle = None if not circle else tuple(np.array(c, dtype=np.intp).reshape(-1, 2).T
+                                                     for c in (flat, circle))  # fmt: skip
+
+    def _write_qpos(self, q: np.ndarray) -> None:
+        """``d.qpos`` from the Pinocchio configuration ``q`` (a continuous joint's hinge angle:
+        ``atan2(sin θ, cos θ)`` [rad])."""
+        qpos = self._d.qpos
+        if self._circle is None:
+            qpos[self._qadr] = q
+            return
+        (pf, mf), (pc, mc) = self._circle
+        qpos[mf] = q[pf]
+        qpos[mc] = np.arctan2(q[pc + 1], q[pc])
+
+    def _read_q(self) -> np.ndarray:
+        """The Pinocchio configuration (nq,) of ``d.qpos`` (continuous joints: ``(cos, sin)``)."""
+        (pf, mf), (pc, mc) = self._circle  # type: ignore[misc]
+        qpos, q = self._d.qpos, np.empty(self.nq)
+        q[pf] = qpos[mf]
+        q[pc], q[pc + 1] = np.cos(qpos[mc]), np.sin(qpos[mc])
+        return q
 
     def _check_dynamics(self, path: Path) -> None:
         """The Pinocchio model and MuJoCo's reading of the URDF must be the same robot."""
         mj, m, d, model = self._mj, self._m, self._d, self._nominal
-        q = default_configuration(model) + 0.1
-        d.qpos[self._qadr] = q
+        q = default_configuration(model) + 0.1 if self._circle is None else pin.integrate(
+            model, default_configuration(model), np.full(model.nv, 0.1))
+        self._write_qpos(q)
         d.qvel[:] = 0.0
         mj.mj_forward(m, d)
         M = np.zeros((m.nv, m.nv))
@@ -230,6 +260,8 @@ class MuJoCoPlant(Plant):
             self._m.dof_solref[:, 1] = 1.0
 
     def _get_q(self) -> np.ndarray:
+        if self._circle is not None:
+            return self._read_q()
         return self._d.qpos.copy() if self._identity else self._d.qpos[self._qadr]
 
     def _get_dq(self) -> np.ndarray:
@@ -238,7 +270,7 @@ class MuJoCoPlant(Plant):
     def _set_state(self, q: np.ndarray, dq: np.ndarray) -> None:
         mj, m, d = self._mj, self._m, self._d
         mj.mj_resetData(m, d)
-        d.qpos[self._qadr] = q
+        self._write_qpos(q)
         d.qvel[self._dadr] = dq
         mj.mj_forward(m, d)
 
