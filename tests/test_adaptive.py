@@ -259,3 +259,21 @@ def test_constant_joint_gains_are_tuned_once_at_the_first_step():
     ctrl.reset()
     _, K = ctrl.feedback_matrices(q1)
     np.testing.assert_allclose(K, ctrl.gains.kv * np.diag(np.diag(M1)) + Kd)
+
+
+def test_an_initial_model_of_another_robot_is_refused():
+    """``init`` must be a model of the same robot (other inertias are its point): a UR5 for the
+    youBot with its base yaw (both 6 joints) is refused, naming the first difference; a model of
+    other joint placements too; the perturbed arm, a RobotWrapper, is accepted."""
+    robot = ym.load("yaw")
+    model, ur5 = robot.model, ym.load_robot("ur5")
+    for other in (ur5, ur5.model):
+        with pytest.raises(ym.RobotMismatchError, match=r"init: .*joint 0: name 'base_yaw' vs "
+                                                        r"'shoulder_pan_joint'"):
+            AdaptiveController(model, init=other)
+    thesis = ym.load("yaw", params="thesis")  # the thesis' numbers: other joint placements
+    with pytest.raises(ym.RobotMismatchError, match=r"joint 1 \('arm_joint_1'\): placement translation"):
+        AdaptiveController(model, init=thesis)
+    believed = pin.RobotWrapper(ym.perturbed_model(model, 0.5, 0))
+    np.testing.assert_array_equal(AdaptiveController(model, init=believed).weights["gravity"],
+                                  dy.parameter_vector(believed.model))  # fmt: skip

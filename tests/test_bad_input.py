@@ -219,3 +219,218 @@ def test_non_negative_int_is_the_tools_seed_type():
     for bad in ("-1", "1.5", "x", ""):
         with pytest.raises(argparse.ArgumentTypeError, match="expected an integer >= 0"):
             non_negative_int(bad)
+
+
+# ==================================================================================================
+# Controllers and the shared vector checks: a string period, complex or string joint vectors
+# (guidance / controller extreme inputs)
+# ==================================================================================================
+
+
+def _controllers():
+    import youbot_model as ym
+    from control.core.adaptive import AdaptiveController
+    from control.core.baselines import ComputedTorque, PDGravity
+
+    m = ym.load().model
+    return [
+        ("adaptive compiled", AdaptiveController(m)),
+        ("adaptive python", AdaptiveController(m, fast=False)),
+        ("computed torque", ComputedTorque(m)),
+        ("pd gravity", PDGravity(m)),
+    ]
+
+
+@pytest.mark.parametrize("dt", ["0.001", b"0.001", True, 1e-3 + 0j, None, [1e-3]], ids=repr)
+def test_a_period_that_is_not_a_real_number_is_an_option_error(dt):
+    """dt='0.001' reached the compiled kernel as a string (its TypeError); now every controller
+    refuses it as an OptionError naming dt, and nothing is updated."""
+    import numpy as np
+
+    from youbot_model.exceptions import OptionError
+
+    z = np.zeros(5)
+    for what, ctrl in _controllers():
+        with pytest.raises(OptionError, match="dt") as info:
+            ctrl.torque(z, z, z, z, z, dt)
+        assert repr(dt) in str(info.value), (what, str(info.value))
+        assert ctrl.info is None, what
+    # numpy real scalars are real numbers: accepted
+    for _, ctrl in _controllers()[:2]:
+        assert np.isfinite(ctrl.torque(z, z, z, z, z, np.float64(1e-3))).all()
+        assert np.isfinite(ctrl.torque(z, z, z, z, z, np.array(1e-3))).all()
+
+
+@pytest.mark.parametrize("arg", ["q", "dq", "q_d", "dq_d", "ddq_d"])
+@pytest.mark.parametrize("kind", ["complex", "string array", "string list"])
+def test_complex_or_string_joint_vectors_are_refused_naming_argument_and_dtype(arg, kind):
+    """A complex q lost its imaginary part and a string array was parsed as numbers; both are
+    now a ShapeError naming the argument and the dtype, in every controller."""
+    import numpy as np
+
+    from youbot_model.exceptions import ShapeError
+
+    z = np.zeros(5)
+    bad = {"complex": np.array([0.1 + 0.5j, 0, 0, 0, 0]), "string array": np.array(["0.1"] * 5),
+           "string list": ["0.1"] * 5}[kind]  # fmt: skip
+    for what, ctrl in _controllers():
+        args = {"q": z, "dq": z, "q_d": z, "dq_d": z, "ddq_d": z, arg: bad}
+        with pytest.raises(ShapeError) as info:
+            ctrl.torque(args["q"], args["dq"], args["q_d"], args["dq_d"], args["ddq_d"], 1e-3)
+        msg = str(info.value)
+        assert msg.startswith(f"{arg}:"), (what, msg)
+        assert ("complex" in msg) if kind == "complex" else ("<U" in msg), (what, msg)
+
+
+def test_the_shared_vector_checks_take_real_numbers_only():
+    import numpy as np
+
+    from youbot_model.exceptions import ShapeError
+    from youbot_model.validation import as_float_vector, as_matrix, as_vector
+
+    for bad, dtype in ((np.array([1j, 0, 0]), "complex"), (["1", "2", "3"], "<U1"), ([None, 1, 2], "object"),
+                       (np.array(["2025-01-01"] * 3, dtype="datetime64[D]"), "datetime64")):  # fmt: skip
+        for f in (as_float_vector, as_vector):
+            with pytest.raises(ShapeError, match=rf"x: .*{dtype}"):
+                f(bad, 3, "x", "rad")
+    with pytest.raises(ShapeError, match=r"R: .*complex"):
+        as_matrix(np.eye(3) * (1 + 1j), (3, 3), "R")
+    with pytest.raises(ShapeError, match=r"R: .*<U"):
+        as_matrix([["1", "0", "0"]] * 3, (3, 3), "R")
+    # real numbers of any numeric type still are (an independent reference: the literal values)
+    np.testing.assert_array_equal(as_vector([1, 2.5, np.float32(3.0)], 3, "x"), [1.0, 2.5, 3.0])
+    np.testing.assert_array_equal(as_vector(np.array([1, 2, 3], dtype=np.int8), 3, "x"), [1.0, 2.0, 3.0])
+    np.testing.assert_array_equal(as_vector(np.array([1, 2, 3], dtype=object), 3, "x"), [1.0, 2.0, 3.0])
+    a = np.arange(3.0)
+    assert as_vector(a, 3, "x") is a  # no copy of a float64 array
+
+
+# ------------------------------------------------------------------ file arguments of the log readers
+# play, plot, identify, validate, bench: a wrong file or value is exit status 2 and one stderr line
+# (in this process, through ``youbot``'s main: an uncaught exception fails the test as an error).
+
+
+def _youbot(capsys, *argv: str) -> tuple[int, str, list[str]]:
+    """``youbot ARGV`` in this process: (exit status, stdout, stderr lines); asserts no traceback."""
+    from control.apps.cli import main
+
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:  # argparse's usage errors
+        code = 0 if exc.code is None else int(exc.code)
+    out = capsys.readouterr()
+    assert "Traceback" not in out.err
+    return code, out.out, out.err.strip().splitlines()
+
+
+def _refused(capsys, fragment: str, *argv: str) -> list[str]:
+    code, _, err = _youbot(capsys, *argv)
+    assert code == 2 and len(err) == 1, err
+    assert err[0].startswith(f"youbot {argv[0]}: error: ") and fragment in err[0], err[0]
+    return err
+
+
+@pytest.fixture(scope="module")
+def sim_log(tmp_path_factory) -> dict:
+    """The arrays of a short closed-loop log (5 joints, 0.5 s; no controller run)."""
+    import numpy as np
+
+    from viz_logs import synthetic_log
+
+    path = synthetic_log(tmp_path_factory.mktemp("sim"), "fixed", duration=0.5, dt=0.01)
+    with np.load(path) as z:
+        return {k: z[k] for k in z.files}
+
+
+@pytest.fixture(scope="module")
+def recording() -> dict:
+    """A (t, q, tau) recording of the 5-joint arm inside its limits, 0.4 s at 500 Hz."""
+    import numpy as np
+
+    import youbot_model as ym
+
+    m = ym.load("fixed").model
+    t = np.arange(200) / 500.0
+    mid = (m.lowerPositionLimit + m.upperPositionLimit) / 2
+    q = mid + 0.2 * np.sin(2 * np.pi * t[:, None] + np.arange(5))
+    return {"t": t, "q": q, "tau": np.cos(t[:, None] + np.arange(5))}
+
+
+def _save(path, arrays, **change):
+    import numpy as np
+
+    np.savez(path, **{**arrays, **change})
+    return str(path)
+
+
+READERS = (("play", "--html", "page.html"), ("plot", "--out", "figures"), ("identify", "--out", "p.yaml"))
+
+
+@pytest.mark.parametrize("tool", READERS, ids=[r[0] for r in READERS])
+def test_a_npy_renamed_npz_exits_2(tool, recording, tmp_path, capsys):
+    import numpy as np
+
+    np.save(tmp_path / "x.npy", recording["q"])
+    (tmp_path / "x.npy").rename(tmp_path / "x.npz")
+    _refused(capsys, "a single .npy array, not a .npz archive", tool[0], str(tmp_path / "x.npz"), tool[1],
+             str(tmp_path / tool[2]))  # fmt: skip
+    assert not (tmp_path / tool[2]).exists()
+
+
+@pytest.mark.parametrize("tool", READERS, ids=[r[0] for r in READERS])
+@pytest.mark.parametrize("kind", ["text", "complex"])
+@pytest.mark.parametrize("layout", ["recording", "closed-loop"])
+def test_text_or_complex_positions_are_refused(tool, kind, layout, recording, sim_log, tmp_path, capsys):
+    """``q`` as strings ("1.5") or complex numbers was converted (the imaginary part dropped)."""
+    arrays = recording if layout == "recording" else sim_log
+    q = arrays["q"].astype(str) if kind == "text" else arrays["q"] + 1e-3j
+    log = _save(tmp_path / "log.npz", arrays, q=q)
+    _refused(capsys, "field 'q': expected real numbers", tool[0], log, tool[1], str(tmp_path / tool[2]))
+
+
+def test_zero_effort_limits_are_refused_by_plot(sim_log, tmp_path, capsys):
+    log = _save(tmp_path / "log.npz", sim_log, effort_limit=0 * sim_log["effort_limit"])
+    _refused(capsys, "field 'effort_limit': expected torque limits > 0", "plot", log, "--out",
+             str(tmp_path / "f"))
+    assert not list((tmp_path).glob("f/*"))
+
+
+def test_playback_refuses_a_non_finite_sample_naming_its_index_and_time(sim_log, tmp_path, capsys):
+    q = sim_log["q"].copy()
+    q[30, 2] = float("nan")
+    log = _save(tmp_path / "log.npz", sim_log, q=q)
+    _refused(capsys, "field 'q': non-finite value at sample 30 of 51 (t = 0.3 s)", "play", log, "--html",
+             str(tmp_path / "p.html"))  # fmt: skip
+    assert not (tmp_path / "p.html").exists()
+
+
+@pytest.mark.parametrize("target", ["/proc/x.json", "/no/such/folder/x.json", "."])
+def test_bench_refuses_an_unwritable_json_before_any_work(target, capsys):
+    code, out, err = _youbot(capsys, "bench", "--quick", "--json", target)
+    assert code == 2 and out == "" and len(err) == 1, err  # no progress line: nothing was run
+    assert err[0].startswith(f"youbot bench: error: --json {target}: "), err
+
+
+@pytest.mark.parametrize(("argv", "fragment"), [
+    (["--repeat", "1000000000000"], "more than the 3600 s one run may take"),
+    (["--repeat", "2000000", "--base", "fixed"], "an estimated 5e+03 s"),
+    (["--sim-duration", "1e9"], "in (0, 600]"),
+    (["--sim-duration", "601"], "'601'"),
+    (["--profile", "-1"], "'-1'"),
+    (["--scaling", "--repeat", "400000"], "more than the 3600 s"),
+])  # fmt: skip
+def test_bench_options_are_checked_against_the_time_budget_first(argv, fragment, capsys):
+    code, out, err = _youbot(capsys, "bench", *argv)
+    assert code == 2 and out == "" and len(err) == 1 and fragment in err[0], err
+
+
+def test_bench_budget_estimate_is_linear_in_its_options():
+    from control.apps.bench import REPEAT_COST_S, SIM_COST, estimated_seconds
+
+    assert estimated_seconds(1000, 10.0, 2) == pytest.approx(2000 * REPEAT_COST_S + 10.0 * SIM_COST)
+    assert estimated_seconds(1000, 10.0, 2, rounds=6) == pytest.approx(6 * estimated_seconds(1000, 10.0, 2))
+
+
+@pytest.mark.parametrize("states", ["1000000000", "100001", "0"])
+def test_validate_states_is_bounded(states, capsys):
+    _refused(capsys, f"expected an integer in 1..100000, got '{states}'", "validate", "--states", states)

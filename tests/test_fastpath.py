@@ -65,11 +65,14 @@ def test_adaptive_kernel_matches_python(base, structure, record):
     fast, slow = AdaptiveController(m, **kw), AdaptiveController(m, fast=False, **kw)
     assert fast.compiled and not slow.compiled
     rng = np.random.default_rng(7)
-    for q, dq, q_d, dq_d, ddq_d in _states(rng, m.nv, 60, scale=30.0):  # some steps saturate
+    saturated_steps = 0
+    states = [*_states(rng, m.nv, 30, scale=30.0), *_states(rng, m.nv, 30, scale=0.3)]
+    for q, dq, q_d, dq_d, ddq_d in states:  # the large errors saturate, the small ones do not
         dt = float(rng.uniform(5e-4, 2.5e-3))
         t1, t2 = fast.torque(q, dq, q_d, dq_d, ddq_d, dt), slow.torque(q, dq, q_d, dq_d, ddq_d, dt)
         np.testing.assert_allclose(t1, t2, rtol=1e-11, atol=1e-11)
         a, b = fast.info, slow.info
+        saturated_steps += bool(b.saturated.any())
         for x, y in zip(a[:5], b[:5], strict=True):
             np.testing.assert_allclose(x, y, rtol=1e-11, atol=1e-11)
         np.testing.assert_array_equal(a.saturated, b.saturated)
@@ -80,7 +83,8 @@ def test_adaptive_kernel_matches_python(base, structure, record):
             assert a.subnets is None
         np.testing.assert_allclose(fast.weights_vector, slow.weights_vector, rtol=1e-11, atol=1e-13)
     assert np.abs(fast.weights_vector - fast.initial_weights).max() > 1e-6  # the weights did move
-    assert any(slow.info.saturated) or True
+    # the comparison covered saturated steps (the saturation branch) and unsaturated ones
+    assert 0 < saturated_steps < 60, saturated_steps
 
 
 def test_adaptive_kernel_saturates_and_freezes_like_python():
@@ -197,6 +201,31 @@ def test_guidance_kernel_names_the_bad_sample_field():
     bad = s._replace(a=np.array([0.0, np.inf, 0.0]))
     with pytest.raises(NonFiniteError, match=r"sample\.a"):
         g.update(ym.POSES["capture_start"], np.zeros(5), bad)
+
+
+@pytest.mark.parametrize("a", [1e307, 1e308, 1.7976931348623157e308])
+def test_guidance_kernel_itself_never_returns_a_non_finite_target(a):
+    """Called directly (past the Python checks, which refuse such a sample), the kernel and the
+    compiled loop either return finite targets or the G_NONFINITE flag with X untouched."""
+    robot = ym.load()
+    g, c = JacobianGuidance(robot, limits="off"), AdaptiveController(robot.model)
+    q = ym.POSES["capture_start"]
+    s = _sample(robot.model, q, np.random.default_rng(0))
+    acc = np.full(3, a)
+    X, e_x, info = np.full(g.kernel_output_shape, 7.0), np.empty(6), np.empty(fastpath.INFO_SIZE)
+    fl = g.kernel.update(q, np.zeros(5), s.p, s.R, s.v, s.w, acc, s.dw, X, e_x, info)
+    assert (fl & fastpath.G_NONFINITE) or np.isfinite(X).all(), (fl, X)
+    if fl & fastpath.G_NONFINITE:
+        assert (X == 7.0).all()
+    X, out = np.full(g.kernel_output_shape, 7.0), np.empty(c.kernel_output_shape)
+    fl = fastpath.ext.cartesian_step(g.kernel, c.kernel, q, np.zeros(5), s.p, s.R, s.v, s.w, acc, s.dw,
+                                     1e-3, c.weights_vector, X, e_x, info, out)  # fmt: skip
+    gfl = fl & fastpath.STEP_GUIDANCE_MASK
+    assert (gfl & fastpath.G_NONFINITE) or np.isfinite(X).all(), (fl, X)
+    if a >= 1e308:  # 3e308 in J⁺ a: the solve overflows
+        assert gfl & fastpath.G_NONFINITE
+    with pytest.raises(OptionError, match=r"sample\.a"):  # what the Python side says first
+        g.update(q, np.zeros(5), s._replace(a=acc))
 
 
 # ------------------------------------------------------------------------- plant

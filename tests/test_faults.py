@@ -477,3 +477,25 @@ def test_tool_script_seed_error_has_no_traceback():
     assert p.returncode == 2 and "Traceback" not in p.stderr
     want = "youbot faults: error: argument --seed: expected an integer >= 0, got '-5'"
     assert p.stderr.strip().splitlines() == [want]
+
+
+def test_an_interrupted_faults_run_leaves_the_previous_outputs(tmp_path, monkeypatch):
+    import logging
+
+    import control.apps.faults as faults_app
+
+    out = tmp_path / "faults"
+    out.mkdir()
+    old = {"faults.json": "{}\n", "faults.md": "old tables\n", "events.log": "old events\n"}
+    for name, text in old.items():
+        (out / name).write_text(text)
+
+    def interrupted(*args, **kwargs):  # the first matrix logs a safety event, then Ctrl-C
+        logging.getLogger("youbot.safety").info("t = 1.0 s: an event of the new run")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(faults_app, "a_priori", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        youbot(["faults", "--out", str(out), "--fault", "none"])
+    assert {p.name: p.read_text() for p in out.iterdir()} == old  # never a new events.log beside an old json
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["faults"]  # no temporary left

@@ -51,11 +51,11 @@ Properties, and what makes each check independent of the code under test:
    check finds valid (positive finite masses, valid inertias, finite placements, ordered limits,
    unit axes) or raises the documented ``DescriptionError`` / ``ParameterError`` naming the file.
 5. The safe state (``control.core.safety.SafeController``) behind an inner controller that returns
-   what the case says (torques up to 1e6 N·m, NaN, ±inf, or an exception), with good, NaN/inf,
-   out-of-range and absurdly fast samples, bad references and missed cycles, under both
-   policies: every torque returned is finite and within the model's effort limits (exactly),
-   a SafetyError comes only where documented, and the bad samples given (counted here) equal
-   the controller's counters.
+   what the case says (torques up to 1e6 N·m, NaN, ±inf, not a torque, or an exception of any
+   type), with good, NaN/inf, out-of-range and absurdly fast samples, bad references and missed
+   cycles, under both policies: every torque returned is finite and within the model's effort
+   limits (exactly), a SafetyError comes only where documented, and the bad samples given
+   (counted here) equal the controller's counters.  A believed model of another robot is refused.
 """
 
 from __future__ import annotations
@@ -1030,8 +1030,11 @@ def test_load_urdf_on_mutated_files_loads_valid_models_or_raises_documented(fuzz
 
 # ============================================================================= 5. the safe state
 # SafeController (control.core.safety) behind an inner controller that returns whatever the case
-# says: a finite torque up to 1e6 N·m, NaN, ±inf, or an exception (a YoubotError, a LinAlgError, a
-# FloatingPointError).  The samples are good, NaN/inf, beyond the joint limits or absurdly fast;
+# says: a finite torque up to 1e6 N·m, NaN, ±inf, something that is not a torque (the wrong shape,
+# a string, None, an object), or raises an exception of any type (a YoubotError, LinAlgError,
+# FloatingPointError, RuntimeError, KeyError, IndexError, AttributeError, MemoryError, OSError,
+# ZeroDivisionError, one of its own, ...), also from reading its ``info``; the caller may scale the
+# returned torque in place.  The samples are good, NaN/inf, beyond the joint limits or absurdly fast;
 # the references good, NaN or far outside the limits; dt a period, a missed cycle (up to 40 T) or
 # a jittered period.  Whatever happens, every call returns a finite torque with |τ_j| ≤ the
 # model's effort limit (exactly, no tolerance), or raises SafetyError — and only where the
@@ -1044,22 +1047,60 @@ _SAFE_LO = np.asarray(_SAFE_MODEL.lowerPositionLimit, dtype=np.float64)
 _SAFE_HI = np.asarray(_SAFE_MODEL.upperPositionLimit, dtype=np.float64)
 _SAFE_T = 2.5e-3  # [s]
 
-#: per call: (sample kind, reference kind, inner torque kind, dt kind)
-SAFE_CALL = st.tuples(st.integers(0, 5), st.integers(0, 3), st.integers(0, 6), st.integers(0, 2))
+
+class _CustomError(Exception):
+    """An exception type of the inner controller's own (not a YoubotError)."""
+
+
+#: What an inner controller may raise: anything of the ``Exception`` class (a C++ binding raises
+#: RuntimeError; a bug KeyError, IndexError, AttributeError; the machine MemoryError, OSError).
+_SAFE_RAISES = (lambda: ym.OptionError("scripted"), lambda: np.linalg.LinAlgError("singular"),
+                lambda: FloatingPointError("overflow"), lambda: RuntimeError("pinocchio: bad alloc"),
+                lambda: KeyError("gravity"), lambda: IndexError("index 7 is out of bounds"),
+                lambda: AttributeError("'NoneType' object has no attribute 'tau'"), lambda: MemoryError(),
+                lambda: OSError(5, "Input/output error"), lambda: ZeroDivisionError("float division"),
+                lambda: _CustomError("custom"), lambda: RecursionError("maximum recursion depth"),
+                lambda: NotImplementedError("torque"), lambda: StopIteration())  # fmt: skip
+#: What an inner controller may return that is not a torque: the wrong shape, strings, None, ...
+_SAFE_NOT_TORQUES = (lambda n: np.zeros(n + 1), lambda n: np.zeros((n, 1)), lambda n: np.zeros(0),
+                     lambda n: "abc", lambda n: "1.0", lambda n: ["x"] * n, lambda n: None,
+                     lambda n: object(), lambda n: np.full(n, np.inf), lambda n: 1.0,
+                     lambda n: {"tau": np.zeros(n)}, lambda n: np.zeros(n, dtype=object))  # fmt: skip
+#: per call: (sample kind, reference kind, inner torque kind, dt kind); torque kinds 4-7 draw
+#: from _SAFE_RAISES, 8 from _SAFE_NOT_TORQUES, 9 a finite torque with an ``info`` that raises
+SAFE_CALL = st.tuples(st.integers(0, 5), st.integers(0, 3), st.integers(0, 9), st.integers(0, 2))
 
 
 class _Inner:
-    """An inner controller whose next output is set by the case."""
+    """An inner controller whose next output is set by the case (an exception is raised; an
+    ``info_error`` is raised by reading its ``info``)."""
 
     nv = _SAFE_MODEL.nv
 
     def __init__(self):
-        self.next = np.zeros(self.nv)
+        self.next: object = np.zeros(self.nv)
+        self.info_error: BaseException | None = None
 
     def torque(self, q, dq, q_d, dq_d, ddq_d, dt):
         if isinstance(self.next, BaseException):
+            _tally_safe(self.next)
             raise self.next
         return self.next
+
+    @property
+    def info(self):
+        if self.info_error is not None:
+            _tally_safe(self.info_error)
+            raise self.info_error
+        return None
+
+
+#: how often each exception type was raised into the SafeController (its name: count)
+_SAFE_COVERAGE: dict[str, int] = {}
+
+
+def _tally_safe(exc: BaseException) -> None:
+    _SAFE_COVERAGE[type(exc).__name__] = _SAFE_COVERAGE.get(type(exc).__name__, 0) + 1
 
 
 def _safe_sample(kind: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -1097,8 +1138,11 @@ def _safe_inner_output(kind: int, rng: np.random.Generator):
         tau = rng.normal(0, 1, n)
         tau[int(rng.integers(n))] = rng.choice((np.nan, np.inf, -np.inf))
         return tau
-    return (ym.OptionError("scripted"), np.linalg.LinAlgError("singular"),
-            FloatingPointError("overflow"))[kind - 4]  # fmt: skip
+    if kind <= 7:
+        return _SAFE_RAISES[int(rng.integers(len(_SAFE_RAISES)))]()
+    if kind == 8:
+        return _SAFE_NOT_TORQUES[int(rng.integers(len(_SAFE_NOT_TORQUES)))](n)
+    return rng.normal(0, 1, n)  # kind 9: with an info that raises (set by the case)
 
 
 _SAFE_RAISED = ("non_finite_sample", "position_range", "velocity_range", "non_finite_reference",
@@ -1107,8 +1151,8 @@ _SAMPLE_KINDS = ("non_finite_sample", "position_range", "velocity_range")
 
 
 @fuzz(batch=25)
-@given(batches(SAFE_CALL, 25), SEEDS, st.booleans(), st.booleans())
-def _safe_cases(calls, seed, raising, rate_limited):
+@given(batches(SAFE_CALL, 25), SEEDS, st.booleans(), st.booleans(), st.booleans())
+def _safe_cases(calls, seed, raising, rate_limited, scaling):
     from control.core.safety import SafeController
     from youbot_model.exceptions import SafetyError
 
@@ -1124,6 +1168,7 @@ def _safe_cases(calls, seed, raising, rate_limited):
         q, dq, bad = _safe_sample(s_kind, rng)
         q_d, dq_d, ddq_d = _safe_reference(r_kind, q, rng)
         inner.next = _safe_inner_output(i_kind, rng)
+        inner.info_error = _SAFE_RAISES[int(rng.integers(len(_SAFE_RAISES)))]() if i_kind == 9 else None
         dt = (_SAFE_T, _SAFE_T * rng.uniform(1.6, 40.0), _SAFE_T * rng.uniform(0.6, 1.4))[d_kind]
         bad_samples += bad
         try:
@@ -1137,9 +1182,37 @@ def _safe_cases(calls, seed, raising, rate_limited):
             assert tau.shape == (_SAFE_MODEL.nv,) and np.all(np.isfinite(tau)), tau
             assert np.all(np.abs(tau) <= _SAFE_LIMIT), (tau, _SAFE_LIMIT)
             good_seen = good_seen or not bad
+            if scaling:  # the caller's array: scaling it in place must not reach the next call
+                tau *= 10.0 ** rng.uniform(-3, 3)
         checked()
     assert sum(safe.counts[k] for k in _SAMPLE_KINDS) == bad_samples, (safe.counts, bad_samples)
 
 
 def test_safe_controller_returns_finite_in_limit_torques_or_the_documented_error():
-    assert count_cases(_safe_cases) >= FUZZ_CASES
+    _SAFE_COVERAGE.clear()
+    n = count_cases(_safe_cases)
+    assert n >= FUZZ_CASES
+    raised = {type(make()).__name__ for make in _SAFE_RAISES}
+    assert min(_SAFE_COVERAGE.get(k, 0) for k in raised) >= int(2e-3 * n), _SAFE_COVERAGE  # each type, often
+
+
+@pytest.mark.parametrize("other", ["ur5", "ur10", "so100"])
+def test_safe_controller_refuses_the_believed_model_of_another_robot(other):
+    """A believed model must describe the robot the inner controller drives: another robot of the
+    same joint count (6, as the youBot with its base yaw) is refused at construction (its gravity
+    would be the hold torque), a Model or a RobotWrapper, behind the adaptive or a baseline
+    controller, and as the adaptive controller's ``init``."""
+    from control.core.baselines import PDGravity
+    from control.core.safety import SafeController
+
+    truth, robot = ym.load("yaw").model, ym.load_robot(other)
+    assert robot.model.nv == truth.nv
+    expected = f"joint 0: name {truth.names[1]!r} vs {robot.model.names[1]!r}"
+    for inner in (AdaptiveController(truth, period=_SAFE_T), PDGravity(ym.load("yaw"))):
+        for believed in (robot, robot.model):
+            with pytest.raises(ym.RobotMismatchError, match=expected):
+                SafeController(inner, believed, period=_SAFE_T)
+    with pytest.raises(ym.RobotMismatchError, match="init: .*" + expected):
+        AdaptiveController(truth, init=robot.model)
+    ok = SafeController(AdaptiveController(truth, period=_SAFE_T), ym.perturbed_model(truth, 0.5, 3))
+    assert ok.nv == truth.nv

@@ -637,3 +637,112 @@ def test_exp9_guidance_at_zero_rotation_no_nan(arm):
         res = g.update(q, np.zeros(5), static(p + np.array([0.0, 0.0, -1e-3]), np.eye(3)))
     assert GuidanceStatus.ORIENTATION_SINGULAR in res.status and finite(res)
     assert np.all(res.task_error[3:] == 0.0) or GuidanceStatus.ORIENTATION_FALLBACK not in res.status
+
+
+# ---------------------------------------------------------------- extreme inputs: both paths agree
+
+Q_EDGE = np.array([0.1, 0.5, -1.0, 0.4, 0.2])
+REFLECTION = np.diag([1.0, 1.0, -1.0])
+SHEAR = np.eye(3) + np.array([[0.0, 1e-3, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+NAN_R = np.diag([1.0, np.nan, 1.0])
+NEAR_R = sc.exp_so3(np.array([0.1, -0.2, 0.3])) + 1e-9  # 1e-9 off: accepted (re-orthonormalised)
+FULL = np.full(3, 1.0)
+
+#: (id, sample field overrides, dq scale [rad/s], expected error or None for a finite result)
+EDGES = [
+    ("a=1e307", {"a": 1e307 * FULL}, 0.0, OptionError),
+    ("a=1e308", {"a": 1e308 * FULL}, 0.0, OptionError),
+    ("dw=max", {"dw": 1.7976931348623157e308 * FULL}, 0.0, OptionError),
+    ("p=1e300", {"p": np.array([1e300, 0.0, 0.3])}, 0.0, OptionError),
+    ("v=2e5", {"v": np.array([2e5, 0.0, 0.0])}, 0.0, OptionError),
+    ("dw=1.1e7", {"dw": np.array([0.0, 0.0, -1.1e7])}, 0.0, OptionError),
+    ("w=1e200", {"w": 1e200 * FULL}, 0.0, OptionError),
+    ("a=-inf", {"a": np.array([0.0, -np.inf, 0.0])}, 0.0, NonFiniteError),
+    ("R=2I", {"R": 2.0 * np.eye(3)}, 0.0, OptionError),
+    ("R=-I", {"R": -np.eye(3)}, 0.0, OptionError),
+    ("R=reflection", {"R": REFLECTION}, 0.0, OptionError),
+    ("R=sheared", {"R": SHEAR}, 0.0, OptionError),
+    ("R=NaN inside", {"R": NAN_R}, 0.0, NonFiniteError),
+    ("R=1e-9 off", {"R": NEAR_R}, 0.0, None),
+    ("in range", {"v": 5e4 * FULL, "w": -5e4 * FULL, "a": 5e6 * FULL, "dw": -5e6 * FULL}, 0.0, None),
+    ("subnormal", {"a": np.full(3, 5e-324), "v": np.full(3, -5e-324)}, 5e-324, None),
+    ("dq=1e100", {}, 1e100, None),  # huge but finite targets (no range on dq, and no overflow)
+    ("dq=1e155", {}, 1e155, NonFiniteError),  # J̇q̇ overflows: refused, never returned
+]
+
+
+def _edge_sample(overrides):
+    f = {"p": np.array([0.3, 0.0, 0.3]), "R": np.eye(3), "v": Z3, "w": Z3, "a": Z3, "dw": Z3}
+    f.update(overrides)
+    return CartesianSample(*(np.asarray(f[k], dtype=float) for k in ("p", "R", "v", "w", "a", "dw")))
+
+
+def _outcome(call):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            res = call()
+        except YoubotError as exc:
+            return type(exc)
+    return res
+
+
+@pytest.mark.parametrize("limits", ["clamp", "off"])
+@pytest.mark.parametrize(("what", "fields", "dq_scale", "expected"), EDGES, ids=[e[0] for e in EDGES])
+def test_extreme_inputs_raise_or_give_finite_targets_on_both_paths(arm, limits, what, fields, dq_scale,
+                                                                   expected):  # fmt: skip
+    """Every edge case: the compiled kernel, the Python code and the compiled loop (guidance and
+    controller in one call) raise the same error, or both guidance paths return the same finite
+    targets (status and all); never a NaN or an infinity with a status."""
+    from control.core.adaptive import AdaptiveController
+    from control.core.loop import CartesianLoop
+
+    s, dq = _edge_sample(fields), np.full(5, dq_scale)
+    fast, slow = JacobianGuidance(arm, limits=limits), JacobianGuidance(arm, limits=limits, fast=False)
+    assert fast.compiled and not slow.compiled
+    a, b = _outcome(lambda: fast.update(Q_EDGE, dq, s)), _outcome(lambda: slow.update(Q_EDGE, dq, s))
+    loop = CartesianLoop(JacobianGuidance(arm, limits=limits), AdaptiveController(arm.model))
+    c = _outcome(lambda: loop.step(Q_EDGE, dq, s, 1e-3))
+    if expected is not None:
+        assert a is b is c is expected, (a, b, c)
+        return
+    assert finite(a) and finite(b), (a, b)
+    assert a.status == b.status
+    for x, y in zip(a[:4], b[:4], strict=True):  # e_q, dq_d, ddq_d, task_error
+        np.testing.assert_allclose(x, y, rtol=1e-9, atol=1e-12)
+    assert not isinstance(c, type) and np.isfinite(c).all()
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(st.sampled_from(["v", "w", "a", "dw", "p"]), st.floats(allow_nan=False, allow_infinity=False),
+       st.integers(0, 2))  # fmt: skip
+def test_any_finite_sample_value_raises_or_gives_finite_targets_on_both_paths(field, x, i):
+    """A hypothesis sweep over the whole float range of one sample component: both paths raise
+    the same error (OptionError beyond SAMPLE_BOUNDS) or return the same finite targets."""
+    from control.core.guidance import SAMPLE_BOUNDS
+
+    arm = ym.load("fixed", "kuka")
+    v = np.array([0.3, 0.0, 0.3]) if field == "p" else np.zeros(3)
+    v[i] = x
+    s = _edge_sample({field: v})
+    a = _outcome(lambda: JacobianGuidance(arm).update(Q_EDGE, np.zeros(5), s))
+    b = _outcome(lambda: JacobianGuidance(arm, fast=False).update(Q_EDGE, np.zeros(5), s))
+    if np.linalg.norm(v) > SAMPLE_BOUNDS[field]:
+        assert a is b is OptionError
+    else:
+        assert finite(a) and finite(b) and a.status == b.status
+        np.testing.assert_allclose(a.ddq_d, b.ddq_d, rtol=1e-9, atol=1e-9 * (1.0 + abs(x)))
+
+
+def test_orientation_functions_refuse_a_matrix_that_is_not_a_rotation():
+    R = sc.exp_so3(np.array([0.2, 0.1, -0.3]))
+    for bad in (2.0 * R, -R, REFLECTION @ R, SHEAR @ R):
+        for method in ("log", "exp9", "zyz"):
+            with pytest.raises(OptionError, match="rotation"):
+                orientation_error(bad, R, method)
+            with pytest.raises(OptionError, match="rotation"):
+                orientation_error(R, bad, method)
+        with pytest.raises(OptionError, match="rotation"):
+            zyz_angles(bad)
+    with pytest.raises(NonFiniteError):
+        orientation_error(NAN_R, R)

@@ -435,3 +435,48 @@ def test_tool_user_errors_exit_2_with_one_line(tmp_path, logs, capsys, model):
     assert _identify([]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "missing LOG" in err
+
+
+# ------------------------------------------------------------------ logs the fit cannot use
+
+
+@pytest.fixture(scope="module")
+def short_log(model) -> dict:
+    """10 s of the excitation at 1 kHz with 1 % noise (enough to identify)."""
+    return idf.synthetic_log(model, frantic_reference(model, seed=0), 10.0, noise=0.01, seed=1)
+
+
+def _one_line(capsys, argv: list[str]) -> str:
+    code = _identify(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and "Traceback" not in "\n".join(err)
+    errors = [e for e in err if ": error: " in e]
+    assert len(errors) == 1 and err[-1] == errors[0], err
+    return errors[0]
+
+
+def test_all_zero_torques_are_refused_not_divided_by(short_log, model, tmp_path, capsys):
+    log = {**short_log, "tau": np.zeros_like(short_log["tau"])}
+    with pytest.raises(LogError, match="field 'tau': every torque is zero"):
+        idf.identify(log, model)
+    np.savez(tmp_path / "zero.npz", **log)
+    line = _one_line(capsys, [str(tmp_path / "zero.npz"), "--out", str(tmp_path / "p.yaml")])
+    assert "every torque is zero" in line and not (tmp_path / "p.yaml").exists()
+
+
+def test_times_in_the_wrong_unit_are_refused_even_with_force(short_log, model, tmp_path, capsys):
+    """Times scaled by 1e-9 (ns read as s): a 10 Hz filter at 1e12 Hz is singular."""
+    log = {**short_log, "t": short_log["t"] * 1e-9}
+    rec = idf.load_recording(log, force=True)  # the sample-time check let through, as --force does
+    with pytest.raises(OptionError, match=r"cutoff: a 10 Hz filter of a log sampled at 1e\+12 Hz cannot be"):
+        idf.identify(rec, model)
+    np.savez(tmp_path / "ns.npz", **log)
+    line = _one_line(capsys, [str(tmp_path / "ns.npz"), "--force", "--out", str(tmp_path / "p.yaml")])
+    assert "is the time column in seconds?" in line and not (tmp_path / "p.yaml").exists()
+    line = _one_line(capsys, [str(tmp_path / "ns.npz"), "--out", str(tmp_path / "p.yaml")])
+    assert "implausibly short" in line  # without --force the sample-time check refuses it first
+
+
+def test_the_identification_still_runs_on_a_good_short_log(short_log, model):
+    res = idf.identify(short_log, model)
+    assert res.consistency.distance2 >= 0 and np.all(np.isfinite(res.base_values))

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
 import youbot_model as ym
 from youbot_model import description
-from youbot_model.params import urdf_dir
+from youbot_model import params as params_module
+from youbot_model.params import MAX_EFFORT, MAX_MASS, MAX_POSITION, MAX_VELOCITY, urdf_dir, validate_params
 
 
 def _params_with(tmp_path: Path, edit) -> Path:
@@ -128,3 +131,78 @@ def test_errors_share_one_base_class():
     for cls in (ym.UnknownNameError, ym.DescriptionError, ym.ParameterError, ym.ShapeError,
                 ym.NonFiniteError, ym.OptionError):
         assert issubclass(cls, ym.YoubotError)
+
+
+def _kuka() -> dict:
+    return yaml.safe_load((urdf_dir() / "params" / "kuka.yaml").read_text())
+
+
+@pytest.mark.parametrize("edit, says", [
+    (lambda d: d["joints"]["arm_joint_1"].update(effort=1e300), "effort [N*m] must be at most 10000"),
+    (lambda d: d["joints"]["arm_joint_2"].update(effort=1.5e4), "effort [N*m] must be at most 10000"),
+    (lambda d: d["joints"]["arm_joint_3"].update(velocity=1e3), "velocity [rad/s] must be at most 100"),
+    (lambda d: d["joints"]["arm_joint_4"].update(lower=-1e6), "lower limit -1e+06 rad is not plausible"),
+    (lambda d: d["joints"]["arm_joint_5"].update(upper=101.0), "expected |upper| <= 100 rad"),
+    (lambda d: d["links"]["arm_link_3"].update(mass=1e5), "mass [kg] must be at most 10000"),
+    (lambda d: d["base"].update(mass=2e4), "'base_link': mass [kg] must be at most 10000"),
+    (lambda d: d["base"].update(wheel_mass=1e300), "wheel_mass [kg] must be at most 10000"),
+    (lambda d: d["base"]["plate"].update(mass=1e9), "'base plate': mass [kg] must be at most"),
+    (lambda d: d["gripper"]["finger"].update(mass=1e9), "'gripper finger': mass [kg] must be at most"),
+    (lambda d: d["gripper"]["finger_joints"]["gripper_finger_joint_l"].update(effort=1e5),
+     "'gripper_finger_joint_l': effort [N] must be at most 10000"),
+    (lambda d: d["gripper"]["finger_joints"]["gripper_finger_joint_r"].update(velocity=1e3),
+     "velocity [m/s] must be at most 100"),
+])  # fmt: skip
+def test_implausible_limits_and_masses_are_refused_naming_the_bound(edit, says):
+    """A finite but absurd limit (effort 1e300 N·m was accepted and became the SafeController's
+    torque limit: no limit at all) or mass is refused, naming the item and the bound."""
+    data = _kuka()
+    edit(data)
+    with pytest.raises(ym.ParameterError, match=re.escape(says)):
+        validate_params(data, "edited.yaml")
+
+
+def test_limits_at_the_plausible_bounds_are_accepted_and_the_bounds_are_documented():
+    data = _kuka()
+    data["joints"]["arm_joint_1"].update(effort=MAX_EFFORT, velocity=MAX_VELOCITY, lower=-MAX_POSITION,
+                                         upper=MAX_POSITION)  # fmt: skip
+    data["links"]["arm_link_1"].update(mass=MAX_MASS)
+    validate_params(data, "edited.yaml")
+    assert (MAX_EFFORT, MAX_VELOCITY, MAX_POSITION, MAX_MASS) == (1e4, 100.0, 100.0, 1e4)
+    for text in ("1e4 N·m", "100 rad/s", "100 rad", "1e4 kg"):
+        assert text in params_module.__doc__
+
+
+def test_a_huge_effort_in_a_params_file_is_refused_by_load(tmp_path):
+    path = _params_with(tmp_path, lambda d: d["joints"]["arm_joint_2"].update(effort=1e300))
+    says = r"edited\.yaml: 'arm_joint_2': effort \[N\*m\] must be at most 10000"
+    with pytest.raises(ym.ParameterError, match=says):
+        ym.load(params=path)
+
+
+def test_yaml_exponents_without_a_dot_are_numbers(tmp_path):
+    """``1e-3`` is a string to YAML 1.1 (PyYAML's loaders), so a parameter file writing
+    ``mass: 821e-3`` was refused with "must be a finite number".  Now it is the number, and the
+    model built from it is the one of the same numbers written with a dot — also where xacro
+    computes with the value (the wheel radius, the finger mass)."""
+    text = (urdf_dir() / "params" / "kuka.yaml").read_text()
+    edits = [("mass: 0.821,", "mass: 821e-3,"), ("effort: 6.0,", "effort: 6e0,"),
+             ("wheel_radius: 0.0475", "wheel_radius: 475E-4"),
+             ("finger: {mass: 0.01,", "finger: {mass: 1.0e-2,"),
+             ("upper: 2.7052603,", "upper: 27052603e-7,")]  # fmt: skip
+    for old, new in edits:
+        assert text.count(old) == 1, old
+        text = text.replace(old, new)
+    assert yaml.safe_load("x: 821e-3")["x"] == "821e-3"  # what PyYAML itself makes of it
+    path = tmp_path / "exponents.yaml"
+    path.write_text(text)
+    data = ym.load_params(path)
+    assert data["links"]["arm_link_3"]["mass"] == 0.821 and data["base"]["wheel_radius"] == 0.0475
+    for base in ("fixed", "planar"):
+        mine, kuka = ym.load(base, params=path).model, ym.load(base, "kuka").model
+        np.testing.assert_array_equal(mine.effortLimit, kuka.effortLimit)
+        np.testing.assert_array_equal(mine.upperPositionLimit, kuka.upperPositionLimit)
+        for a, b in zip(mine.inertias, kuka.inertias, strict=True):
+            np.testing.assert_allclose(a.toDynamicParameters(), b.toDynamicParameters(), rtol=0, atol=1e-15)
+        mine_xyz, kuka_xyz = ([p.translation for p in m.jointPlacements] for m in (mine, kuka))
+        np.testing.assert_allclose(mine_xyz, kuka_xyz, rtol=0, atol=1e-15)

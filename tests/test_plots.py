@@ -141,3 +141,62 @@ def test_simulate_flags_and_the_plot_tool(logs, runs, tmp_path):
     assert [p.name for p in files] == ["summary.png", "summary.svg", "weights.png", "weights.svg"]
     svg = files[1].read_bytes()
     assert svg.lstrip().startswith(b"<?xml") and b"<svg" in svg and len(svg) > 10_000
+
+
+# ------------------------------------------------------------------ logs with nothing to draw
+
+
+def _variant(src: Path, out: Path, drop: tuple[str, ...] = (), **change) -> Path:
+    with np.load(src) as z:
+        arrays = {k: z[k] for k in z.files if k not in drop}
+    out.mkdir()
+    np.savez(out / "log.npz", **{**arrays, **change})
+    return out / "log.npz"
+
+
+def _plot_cli(capsys, *argv: str) -> tuple[int, str, list[str]]:
+    from control.apps.cli import main
+
+    code = main(["plot", *argv])
+    out = capsys.readouterr()
+    assert "Traceback" not in out.err
+    return code, out.out, out.err.strip().splitlines()
+
+
+def test_an_all_nan_log_is_refused_not_drawn_blank(logs, tmp_path, capsys):
+    with np.load(logs["fixed"]) as z:
+        nan = {k: np.full(z[k].shape, np.nan) for k in z.files
+               if k != "t" and z[k].dtype.kind == "f" and z[k].shape[:1] == z["t"].shape}  # fmt: skip
+    log = _variant(logs["fixed"], tmp_path / "nan", **nan)
+    code, out, err = _plot_cli(capsys, str(log), "--out", str(tmp_path / "f"))
+    assert code == 2 and out == "" and len(err) == 1, err
+    assert "field 'q': no figure to draw: the first sample (t = 0.0 s)" in err[0]
+    assert not (tmp_path / "f").exists() or not list((tmp_path / "f").iterdir())
+
+
+def test_a_figure_the_log_has_no_fields_for_is_refused(logs, tmp_path, capsys):
+    log = _variant(logs["fixed"], tmp_path / "noweights", drop=("weights", "t_w"))
+    code, out, err = _plot_cli(capsys, str(log), "--out", str(tmp_path / "f"), "--figure", "weights")
+    assert code == 2 and out == "" and len(err) == 1, err
+    assert "no figure to draw: this closed-loop log lacks the fields of weights" in err[0]
+    with pytest.raises(LogError, match="lacks the fields of weights"):
+        plots.plot_log(log, tmp_path / "g", figures=("weights",))
+    written = plots.plot_log(log, tmp_path / "g", figures=("weights", "torques"))
+    assert written == [tmp_path / "g" / "torques.png"]
+
+
+def test_non_finite_tool_paths_leave_their_figures_out(logs, tmp_path):
+    with np.load(logs["fixed"]) as z:
+        shape = z["tool_pos"].shape
+    log = _variant(logs["fixed"], tmp_path / "nopath", tool_pos=np.full(shape, np.nan))
+    names = [p.stem for p in plots.plot_log(log, tmp_path / "f")]
+    assert "tool_path_3d" not in names and "tool_path_xyz" not in names and "summary" in names
+
+
+def test_unlimited_joints_are_drawn_without_a_limit_line(logs, tmp_path):
+    with np.load(logs["fixed"]) as z:
+        limit = z["effort_limit"].copy()
+    limit[1] = np.inf
+    log = _variant(logs["fixed"], tmp_path / "inf", effort_limit=limit)
+    files = plots.plot_log(log, tmp_path / "f", figures=("torques", "summary"))
+    assert [f.read_bytes()[:8] for f in files] == [PNG, PNG]

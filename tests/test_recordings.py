@@ -8,6 +8,7 @@ arrays the test wrote (reordered by joint name), never what the reader returns.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -306,10 +307,77 @@ def test_bare_log_plays_with_the_tool_path_by_forward_kinematics(run, tmp_path, 
     assert code == 0 and err == [] and page.stat().st_size > 100_000
     code, out, err = _cli(capsys, "plot", str(path), "--out", str(tmp_path / "plots"), "--figure",
                           "tool_path_3d")  # fmt: skip
-    assert code == 0 and err == [] and out == ""  # a recording has no reference: no tool-path figure
+    # a recording has no reference: no tool-path figure, and a run that draws nothing is refused
+    assert code == 2 and out == "" and len(err) == 1
+    assert "no figure to draw" in err[0] and "tool_path_3d" in err[0]
+    assert not (tmp_path / "plots").exists() or not list((tmp_path / "plots").iterdir())
 
     far = tmp_path / "far.npz"
     np.savez(far, t=run["t"], q=run["q"] + 1.0)  # 1 rad beyond the limits somewhere
     code, _, err = _cli(capsys, "play", str(far), "--html", str(page))
     assert code == 2 and len(err) == 1 and "outside its limits" in err[0]
     assert load_log(far).kind == "recording"  # the library reads it: only the tools check by default
+
+
+# ------------------------------------------------------------------------- CSV recordings
+
+
+def _csv(run: dict[str, np.ndarray], n: int = 400) -> tuple[list[str], list[list[str]]]:
+    header = ["t", *[f"q{i}" for i in range(1, 6)], *[f"tau{i}" for i in range(1, 6)]]
+    rows = [[repr(float(run["t"][k])), *map(repr, run["q"][k].tolist()), *map(repr, run["tau"][k].tolist())]
+            for k in range(n)]  # fmt: skip
+    return header, rows
+
+
+def _write_csv(path: Path, header: list[str], rows: list[list[str]], prefix: bytes = b"") -> Path:
+    path.write_bytes(prefix + "\n".join(",".join(r) for r in [header, *rows]).encode() + b"\n")
+    return path
+
+
+def test_csv_with_a_duplicate_column_is_refused_naming_it(run, tmp_path, capsys):
+    header, rows = _csv(run)
+    header[3] = "q2"  # q3 written as a second q2: which one is meant?
+    path = _write_csv(tmp_path / "dup.csv", header, rows)
+    with pytest.raises(LogError, match=r"line 1: column 'q2' appears twice \(columns 3 and 4\)"):
+        idf.load_recording(path)
+    code, _, err = _cli(capsys, "identify", str(path), "--out", str(tmp_path / "x.yaml"))
+    assert code == 2 and len(err) == 1 and "column 'q2' appears twice" in err[0]
+
+
+@pytest.mark.parametrize("change", ["extra", "missing"])
+def test_csv_with_a_ragged_row_is_refused_naming_the_line(change, run, tmp_path, capsys):
+    header, rows = _csv(run)
+    rows[7] = [*rows[7], "0.5"] if change == "extra" else rows[7][:-1]
+    path = _write_csv(tmp_path / "ragged.csv", header, rows)
+    words = f"line 9: expected 11 values (one per header column), got {12 if change == 'extra' else 10}"
+    with pytest.raises(LogError, match=re.escape(words)):
+        idf.load_recording(path)
+    code, _, err = _cli(capsys, "play", str(path), "--html", str(tmp_path / "x.html"))
+    assert code == 2 and len(err) == 1 and words in err[0]
+
+
+def test_csv_with_a_utf8_byte_order_mark_reads_as_without(run, tmp_path):
+    header, rows = _csv(run)
+    plain = idf.load_recording(_write_csv(tmp_path / "plain.csv", header, rows))
+    bom = idf.load_recording(_write_csv(tmp_path / "bom.csv", header, rows, prefix=b"\xef\xbb\xbf"))
+    assert np.array_equal(bom.t, run["t"][:400]) and np.array_equal(bom.q, run["q"][:400])
+    assert np.array_equal(bom.tau, plain.tau) and bom.joint_names == plain.joint_names
+    with pytest.raises(LogError, match="not a readable CSV file: UnicodeDecodeError"):
+        idf.load_recording(_write_csv(tmp_path / "latin.csv", ["t", "q\xe9"], [["0", "1"]],
+                                      prefix=b"\xff\xfe"))  # UTF-16's mark: not UTF-8
+
+
+def test_rostopic_csv_with_a_byte_order_mark_is_still_a_rostopic_csv(run, tmp_path):
+    names = [f"field.name{i}" for i in range(5)]
+    pos = [f"field.position{i}" for i in range(5)]
+    header = ["%time", "field.header.stamp", *names, *pos]
+    stamps = _stamps(run["t"][:300])
+    rows = [[str(s + 1000), str(s), *ARM, *map(repr, run["q"][k].tolist())] for k, s in enumerate(stamps)]
+    rec = idf.read_joint_states(_write_csv(tmp_path / "r.csv", header, rows, prefix=b"\xef\xbb\xbf"))
+    assert np.allclose(rec.q, run["q"][:300], atol=0, rtol=0) and rec.joint_names == tuple(ARM)
+
+
+def test_text_positions_in_an_npz_recording_are_refused(run, tmp_path):
+    np.savez(tmp_path / "s.npz", t=run["t"], q=run["q"].astype(str), tau=run["tau"])
+    with pytest.raises(LogError, match=r"field 'q': expected real numbers .*dtype <U\d+ \(text\)"):
+        idf.load_recording(tmp_path / "s.npz")

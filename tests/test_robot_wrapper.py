@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import youbot_model as ym
@@ -20,7 +21,7 @@ from control.core.observer import tool_force
 from youbot_model.exceptions import OptionError
 
 ROBOT = ym.load()
-BELIEF = ym.load(params="thesis")
+BELIEF = pin.RobotWrapper(ym.perturbed_model(ROBOT.model, 0.3, 1))  # the same arm, other inertias
 Q = ym.pose("candle", ROBOT.model) + np.radians([10.0, 20.0, -30.0, 15.0, 5.0])
 DQ = np.array([0.1, -0.2, 0.3, -0.1, 0.2])
 Q_D, DQ_D, DDQ_D = Q + 0.01, DQ * 0.5, np.full(5, 0.3)

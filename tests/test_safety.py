@@ -432,3 +432,164 @@ def test_a_numerical_error_of_the_inner_controller_holds(models, error):
     np.testing.assert_allclose(tau, _gravity(believed, q), rtol=0, atol=1e-12)
     assert safe.counts["controller_error"] == 1 and safe.holding
     assert type(error).__name__ in safe.events[-2].detail
+
+
+class _OwnError(Exception):
+    """An exception type of the inner controller's own."""
+
+
+@pytest.mark.parametrize("error", [RuntimeError("pinocchio: bad alloc"), KeyError("gravity"),
+                                   IndexError("index 9 is out of bounds"),
+                                   AttributeError("'NoneType' object has no attribute 'tau'"),
+                                   MemoryError("out of memory"), OSError(5, "Input/output error"),
+                                   _OwnError("its own")])  # fmt: skip
+def test_any_exception_of_the_inner_controller_holds_or_is_a_safety_error(models, error):
+    """Whatever the inner controller raises (an ``Exception``) is the event ``controller_error``
+    (type and message named) and the hold torque, the believed model's gravity; under
+    ``policy="raise"`` a SafetyError of that event, never the raw exception."""
+    model, believed = models
+    q, dq, q_d, dq_d, ddq_d = _state(model)
+    safe = SafeController(Scripted(model.nv, [np.zeros(model.nv), error]), believed, period=T)
+    safe.torque(q, dq, q_d, dq_d, ddq_d, T)
+    tau = safe.torque(q, dq, q_d, dq_d, ddq_d, T)
+    np.testing.assert_allclose(tau, _gravity(believed, q), rtol=0, atol=1e-12)
+    assert safe.counts["controller_error"] == 1 and safe.holding
+    ev = safe.events[-2]
+    assert ev.kind == "controller_error" and ev.detail == f"{type(error).__name__}: {error}"
+    strict = SafeController(Scripted(model.nv, [np.zeros(model.nv), error]), believed, period=T,
+                            policy="raise")  # fmt: skip
+    strict.torque(q, dq, q_d, dq_d, ddq_d, T)
+    with pytest.raises(SafetyError, match=f"controller_error .*{type(error).__name__}") as info:
+        strict.torque(q, dq, q_d, dq_d, ddq_d, T)
+    assert info.value.event.kind == "controller_error" and info.value.__context__ is error  # for debugging
+
+
+@pytest.mark.parametrize("stop", [KeyboardInterrupt(), SystemExit(3)])
+def test_a_request_to_stop_passes_through(models, stop):
+    """KeyboardInterrupt and SystemExit are not faults of the controller: they pass unchanged."""
+    model, believed = models
+    q, dq, q_d, dq_d, ddq_d = _state(model)
+    class Stopping(Scripted):
+        def torque(self, *args):
+            tau = super().torque(*args)
+            if self.torques == [stop]:
+                raise stop
+            return tau
+
+    safe = SafeController(Stopping(model.nv, [np.zeros(model.nv), np.zeros(model.nv), stop]), believed,
+                          period=T)  # fmt: skip
+    safe.torque(q, dq, q_d, dq_d, ddq_d, T)
+    with pytest.raises(type(stop)):
+        safe.torque(q, dq, q_d, dq_d, ddq_d, T)
+    assert safe.counts["controller_error"] == 0
+
+
+def test_an_info_that_raises_holds(models):
+    """Reading the inner controller's ``info`` (its saturation) is part of its call: an
+    exception there holds too."""
+    model, believed = models
+    q, dq, q_d, dq_d, ddq_d = _state(model)
+
+    class BrokenInfo(Scripted):
+        @property
+        def info(self):
+            raise RuntimeError("the kernel's rows are gone")
+
+    safe = SafeController(BrokenInfo(model.nv, [np.zeros(model.nv)] * 2), believed, period=T)
+    tau = safe.torque(q, dq, q_d, dq_d, ddq_d, T)  # a good first sample: the hold has its configuration
+    np.testing.assert_allclose(tau, _gravity(believed, q), rtol=0, atol=1e-12)
+    assert safe.counts["controller_error"] == 1 and safe.holding
+    assert safe.events[0].detail == "RuntimeError: the kernel's rows are gone"
+
+
+def test_the_returned_torque_is_the_callers_own_array(models):
+    """Scaling the returned torque in place (``tau *= 2``) changes neither the next call (the rate
+    limit's previous torque) nor ``info.tau``: the next torques equal those of an untouched twin."""
+    model, believed = models
+    q, dq, q_d, dq_d, ddq_d = _state(model)
+    demand = [0.9 * believed.effortLimit] * 3
+    opts = dict(period=T, torque_rate_limit=10.0, policy="hold")
+    scaled, twin = (SafeController(Scripted(model.nv, demand), believed, **opts) for _ in range(2))
+    for _ in range(3):
+        tau, ref = scaled.torque(q, dq, q_d, dq_d, ddq_d, T), twin.torque(q, dq, q_d, dq_d, ddq_d, T)
+        np.testing.assert_array_equal(tau, ref)
+        tau *= 2.0  # the caller's business
+    assert scaled.counts == twin.counts and scaled.counts["rate_limit"] == 0 and not scaled.holding
+    hold = SafeController(Scripted(model.nv, []), believed, period=T, torque_rate_limit=1e4)
+    first = hold.torque(q, dq, q_d, dq_d, ddq_d, T)  # the hold torque (no scripted torque: IndexError)
+    first *= 0.0
+    g = _gravity(believed, q)
+    np.testing.assert_allclose(hold.info.tau, g, rtol=0, atol=1e-12)
+    second = hold.torque(q, dq, q_d, dq_d, ddq_d, T)
+    assert second is not first and hold.counts["rate_limit"] == 0
+    np.testing.assert_allclose(second, g, rtol=0, atol=1e-12)
+
+
+def test_a_believed_model_of_another_robot_is_refused():
+    """A UR5 (6 joints) as the believed model of the youBot with its base yaw (6 joints) would make
+    the hold torque the UR5's gravity (at q = 0: [0, -59.2, -15.7, 0, 0, 0] N·m against the arm's
+    [0, 0, 2.1, -2.1, 0.5, 0]): refused at construction, the first difference named; a youBot
+    with one joint moved by 1 mm too.  The same arm with other inertias (perturbed_model), as a
+    Model or a RobotWrapper, and on a planar base, is accepted."""
+    robot, ur5 = ym.load("yaw"), ym.load_robot("ur5")
+    truth = robot.model
+    g_ur5 = _gravity(ur5.model, pin.neutral(ur5.model))
+    assert ur5.model.nv == truth.nv and np.abs(g_ur5 - _gravity(truth, pin.neutral(truth))).max() > 5.0
+    inner = AdaptiveController(truth, period=T)
+    with pytest.raises(ym.RobotMismatchError, match="model: describes another robot than the model of the "
+                                                    "AdaptiveController: joint 0: name 'base_yaw' vs "
+                                                    "'shoulder_pan_joint'"):  # fmt: skip
+        SafeController(inner, ur5)
+    moved = truth.copy()
+    M = moved.jointPlacements[4].copy()
+    M.translation = M.translation + np.array([0.0, 0.0, 1e-3])
+    moved.jointPlacements[4] = M
+    with pytest.raises(ym.RobotMismatchError, match=r"joint 3 \('arm_joint_3'\): placement translation "
+                                                    r"\[0\. +0\. +0\.155\] m vs \[0\. +0\. +0\.156\] m"):
+        SafeController(inner, moved)
+    believed = perturbed_model(truth, 0.5, 0)
+    for b in (believed, pin.RobotWrapper(believed), robot):
+        assert SafeController(inner, b).nv == truth.nv
+    arm = ym.load().model
+    planar = ym.with_planar_base(arm)
+    on_base = ym.with_planar_base(perturbed_model(arm, 0.5, 1))
+    assert SafeController(AdaptiveController(planar, period=T), on_base).nv == planar.nv
+
+
+def test_any_exception_of_the_guidance_is_a_guidance_error(models):
+    """guided_targets: whatever the guidance raises (here the RuntimeError of a binding) is handed
+    to the next torque() call as ``guidance_error`` and holds, never raised raw."""
+    model, believed = models
+    q, dq, *_ = _state(model)
+
+    class Broken:
+        def update(self, q, dq, sample):
+            raise RuntimeError("hpp-fcl: bad geometry")
+
+    safe = SafeController(_adaptive(models), believed)
+    z = np.zeros(model.nv)
+    safe.torque(q, dq, q, z, z, T, t=0.0)
+    q_d, dq_d, ddq_d, status = safe.guided_targets(Broken(), q, dq, None)
+    np.testing.assert_array_equal(q_d, q)
+    assert status == 0 and not dq_d.any() and not ddq_d.any()
+    tau = safe.torque(q, dq, q_d, dq_d, ddq_d, T, t=T)
+    np.testing.assert_allclose(tau, _gravity(believed, q), rtol=0, atol=1e-12)
+    ev = [e for e in safe.events if e.kind == "guidance_error"]
+    assert len(ev) == 1 and ev[0].detail == "RuntimeError: hpp-fcl: bad geometry" and safe.holding
+
+
+def test_an_exception_whose_message_cannot_be_formatted_holds(models):
+    """Even an exception whose ``str`` raises is a ``controller_error`` (its type named), not an
+    escape from the safety layer."""
+    model, believed = models
+    q, dq, q_d, dq_d, ddq_d = _state(model)
+
+    class Unprintable(Exception):
+        def __str__(self):
+            raise ValueError("no message")
+
+    safe = SafeController(Scripted(model.nv, [np.zeros(model.nv), Unprintable()]), believed, period=T)
+    safe.torque(q, dq, q_d, dq_d, ddq_d, T)
+    tau = safe.torque(q, dq, q_d, dq_d, ddq_d, T)
+    np.testing.assert_allclose(tau, _gravity(believed, q), rtol=0, atol=1e-12)
+    assert safe.counts["controller_error"] == 1 and safe.events[-2].detail.startswith("Unprintable: ")

@@ -51,3 +51,33 @@ def test_one_registry_serves_the_tool_closed_loop_and_kinematic():
         sc.get("nosuch")
     with pytest.raises(UnknownNameError, match="kinematic scenario"):
         sc.run_kinematic("frantic")
+
+
+def test_an_interrupted_save_leaves_the_previous_run_whole(tmp_path, monkeypatch):
+    import numpy as np
+    import pytest
+
+    out = tmp_path / "run"
+    argv = ["simulate", "kinematic-circle", "--revolutions", "2", "--out", str(out)]
+    assert main(argv) == 0
+    (out / "notes.txt").write_text("mine")  # a user's file in the folder is kept
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    real = np.savez_compressed
+
+    def cut(file, *args, **kwargs):  # writes the log, cuts it in half, and is interrupted (Ctrl-C)
+        real(file, *args, **kwargs)
+        path = Path(file if str(file).endswith(".npz") else f"{file}.npz")
+        path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(np, "savez_compressed", cut)
+    with pytest.raises(KeyboardInterrupt):
+        main([*argv[:3], "3", *argv[4:]])
+    monkeypatch.undo()
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # log.npz and result.json: the old run's
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no temporary left beside it
+    np.load(out / "log.npz")["t"]  # readable
+    # a finished run replaces the files as a whole; the user's file stays
+    assert main([*argv[:3], "3", *argv[4:]]) == 0
+    assert (out / "notes.txt").read_text() == "mine"
+    assert (out / "log.npz").read_bytes() != before["log.npz"]  # three revolutions now

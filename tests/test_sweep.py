@@ -225,3 +225,37 @@ def test_user_errors_exit_2_with_one_line(capsys):
                              capture_output=True, text=True)  # fmt: skip
         assert run.returncode == 2, (argv, run.stdout, run.stderr)
         assert "Traceback" not in run.stderr and run.stderr.strip().count("\n") == 0, run.stderr
+
+
+def test_every_runs_options_are_checked_before_the_sweep(tmp_path, capsys):
+    # --duration 1e9 is beyond what a simulation accepts: one line, exit 2, no run, no table
+    argv = ["--bandwidth", "20,200", "--period", "0.001", "--gains", "inertia,diagonal", "--duration", "1e9",
+            "--workers", "1", "--no-progress", "--out", str(tmp_path)]  # fmt: skip
+    assert _sweep(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.err.strip().count("\n") == 0 and "duration" in captured.err, captured.err
+    assert "raised" not in captured.out
+    assert not (tmp_path / "runs.csv").exists()
+    with pytest.raises(ym.OptionError, match="duration"):
+        sweep.run_sweep(sweep.grid(TINY, duration_s=1e9), tmp_path / "t.csv", workers=1)
+
+
+def test_a_table_another_sweep_writes_is_refused(tmp_path, capsys):
+    import os
+
+    table = tmp_path / "runs.csv"
+    argv = ["--bandwidth", "20", "--period", "0.0025", "--gains", "inertia", "--duration", "0.05",
+            "--workers", "1", "--no-progress", "--no-maps", "--out", str(tmp_path)]  # fmt: skip
+    # another sweep holds the table: flock locks belong to open files, so one held here blocks a
+    # sweep run in this process as it would one in another process
+    with sweep.TableLock(table):
+        assert table.with_name("runs.csv.lock").read_text().strip() == str(os.getpid())
+        assert _sweep(argv) == 2
+        err = capsys.readouterr().err
+        busy = f"table {table} is being written by another sweep (pid {os.getpid()})"
+        assert err == f"youbot sweep: error: {busy}\n"
+        with pytest.raises(sweep.TableBusyError, match=r"is being written by another sweep \(pid \d+\)"):
+            sweep.run_sweep(sweep.grid(TINY, **SETTINGS), table, workers=1)
+    assert not table.exists() or len(sweep.read_table(table)) == 0
+    assert _sweep(argv) == 0  # the lock went with its holder
+    assert len(sweep.read_table(table)) == 1

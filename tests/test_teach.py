@@ -8,6 +8,7 @@ import math
 import re
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -18,11 +19,17 @@ from control.apps import cli
 from control.core.safety import SafeController
 from control.core.trajectories import smooth_step
 from control.experiments import scenarios, setups
+from control.experiments import teach as teach_module
 from control.experiments.teach import (
+    ACCELERATION_LIMIT,
+    BYTES_PER_SAMPLE,
+    MEMORY_BUDGET,
     POSITION_MARGIN,
     RECORD_TOLERANCE,
     Limits,
+    check_memory,
     limit_margins,
+    repeat,
     smooth_within_limits,
 )
 from control.sim.hand import HandOnPlant, HandPath, VirtualHand, push_path
@@ -325,10 +332,17 @@ def test_tool_records_a_log_the_replay_reads(tmp_path):
     (["record", "--out", "{tmp}/r", "--period", "1"], "argument --period: expected a control period in"),
     (["replay", "{tmp}/mine.npz", "--out", "{tmp}/o", "--period", "0"], "argument --period"),
     (["replay", "{tmp}/far.npz", "--out", "{tmp}/o"], "far.npz: field 'q': joint 2: sample 0"),
+    (["replay", "{tmp}/renamed.npz", "--out", "{tmp}/o"], "renamed.npz: "),  # a .npy renamed
+    (["replay", "{tmp}/text_q.npz", "--out", "{tmp}/o"], "text_q.npz: field 'q': "),  # q as strings
+    (["replay", "{tmp}/text_t.npz", "--out", "{tmp}/o"], "text_t.npz: field 't': "),
 ])  # fmt: skip
 def test_tool_user_errors_exit_2_with_one_line(tmp_path, capsys, args, says):
     np.savez(tmp_path / "only_t.npz", t=np.arange(10.0))
-    _synthetic_log(tmp_path / "mine.npz")
+    z = np.load(_synthetic_log(tmp_path / "mine.npz"))
+    np.save(tmp_path / "array.npy", z["q"])
+    (tmp_path / "array.npy").rename(tmp_path / "renamed.npz")
+    np.savez(tmp_path / "text_q.npz", t=z["t"], q=z["q"].astype(str))
+    np.savez(tmp_path / "text_t.npz", t=z["t"].astype(str), q=z["q"])
     far = np.arange(0.0, 2.0, 1e-3)
     np.savez(tmp_path / "far.npz", t=far, q=np.full((far.size, 5), 50.0))  # q = 50 rad: no pose
     try:
@@ -345,3 +359,96 @@ def test_tool_script_reports_a_bad_log_in_one_line_without_traceback(tmp_path):
     assert p.returncode == 2 and "Traceback" not in p.stderr
     missing = tmp_path / "nothing.npz"
     assert p.stderr.strip().splitlines() == [f"youbot teach: error: {missing}: no such log file"]
+
+
+# ------------------------------------------------------------------- limits that stay limits
+
+
+def _run(argv: list[str], capsys) -> tuple[int, list[str]]:
+    try:
+        rc = main(argv)
+    except SystemExit as exc:  # argparse's usage errors
+        rc = exc.code
+    return rc, capsys.readouterr().err.strip().splitlines()
+
+
+def test_a_given_limit_may_only_tighten_the_models(tmp_path, capsys):
+    """``--vmax 1000 --amax 100`` replayed at 3 rad/s against the URDF's 1.57 rad/s, exit 0, and
+    reported velocity_ratio 0.003 (of the user's 1000).  Now a value above the model's limit (the
+    URDF's velocity limit; the toolkit's ACCELERATION_LIMIT, the model has none) is exit 2 and one
+    line giving the model's limit, in the tool and in the library."""
+    log = _synthetic_log(tmp_path / "mine.npz")
+    v_model = float(MODEL.velocityLimit[0])
+    for extra, says in ((["--vmax", "1000", "--amax", "100"], f"--vmax: velocity limit 1000 rad/s is above "
+                         f"the model's {v_model:.8g} rad/s"),
+                        (["--vmax", "1.5708"], "above the model's 1.5707963 rad/s (joint 'arm_joint_1'"),
+                        (["--amax", "100"], f"--amax: acceleration limit 100 rad/s² is above the toolkit's "
+                         f"{ACCELERATION_LIMIT:g} rad/s²")):  # fmt: skip
+        rc, lines = _run(["replay", str(log), "--out", str(tmp_path / "o"), *extra], capsys)
+        assert rc == 2 and len(lines) == 1 and says in lines[0], (extra, lines)
+    assert not (tmp_path / "o").exists()
+    with pytest.raises(ym.OptionError, match="above the model's"):
+        Limits.of(MODEL, velocity=2 * v_model)
+    with pytest.raises(ym.OptionError, match="above the toolkit's 3 rad/s²"):
+        Limits.of(MODEL, acceleration=3.5)
+    lim = Limits.of(MODEL)
+    t = np.arange(0.0, 2.0, 1e-3)
+    q = np.tile(setups.arm_pose(MODEL, [0.0, 30.0, 50.0, -60.0, 0.0]), (t.size, 1))
+    for looser in (lim._replace(velocity=2 * lim.velocity), lim._replace(acceleration=2 * lim.acceleration),
+                   lim._replace(upper=lim.upper + 1.0)):  # fmt: skip
+        with pytest.raises(ym.OptionError, match="may only tighten them"):
+            repeat(t, q, ym.load("fixed"), limits=looser)
+
+
+def test_replay_ratios_are_measured_against_the_models_limits(tmp_path):
+    """A tighter ``--vmax`` is obeyed, and the reported ratios are of the model's limits: the
+    velocity ratio times the URDF limit is the replayed reference's own top speed (read from the
+    replay's log, every control period), not that speed over the user's value."""
+    log = _synthetic_log(tmp_path / "mine.npz")  # joint 0 at up to 0.31 rad/s: 0.1 rad/s slows it
+    assert main(["replay", str(log), "--out", str(tmp_path / "o"), "--perturb", "0", "--vmax", "0.1",
+                 "--amax", "2"]) == 0  # fmt: skip
+    r = json.loads((tmp_path / "o" / "result.json").read_text())
+    dq_d = np.load(tmp_path / "o" / "log.npz")["dq_d"]
+    ddq_d = np.load(tmp_path / "o" / "log.npz")["ddq_d"]
+    top, top_a = np.nanmax(np.abs(dq_d), axis=0), np.nanmax(np.abs(ddq_d), axis=0)
+    assert r["time_scale"] > 1.2 and top[0] == pytest.approx(0.1, rel=1e-3)  # the bound binds
+    np.testing.assert_allclose(np.array(r["velocity_ratio"]) * MODEL.velocityLimit, top, rtol=1e-3, atol=1e-9)
+    np.testing.assert_allclose(np.array(r["acceleration_ratio"]) * ACCELERATION_LIMIT, top_a, rtol=2e-2,
+                               atol=1e-9)  # fmt: skip
+    assert r["model_velocity_limit_rad_s"] == MODEL.velocityLimit.tolist()
+    assert r["velocity_limit_rad_s"] == [0.1] * 5 and r["acceleration_limit_rad_s2"] == [2.0] * 5
+
+
+def test_huge_runs_are_refused_before_any_work(tmp_path, capsys, monkeypatch):
+    """``teach record --duration 86400`` and ``teach replay --knot-spacing 1e-9`` ended in a
+    MemoryError.  Now the memory is estimated first (control periods × BYTES_PER_SAMPLE, knots ×
+    BYTES_PER_KNOT) and a run above MEMORY_BUDGET (2 GB) is exit 2 and one line, at once;
+    ``--force`` goes past the budget."""
+    log = _synthetic_log(tmp_path / "mine.npz")
+    out = tmp_path / "o"
+    cases = [
+        (["record", "--out", str(out), "--duration", "86400"],
+         f"86400001 × 1.2 kB is about {86400001 * BYTES_PER_SAMPLE / 1e9:.3g} GB of memory, more than the "
+         "2 GB"),
+        (["replay", str(log), "--out", str(out), "--knot-spacing", "1e-9"], "knot spacing 1e-09 s"),
+        (["replay", str(log), "--out", str(out), "--knot-spacing", "1e-320"], "knot spacing"),
+        (["replay", str(log), "--out", str(out), "--vmax", "1e-9"], "replay of"),  # time scale ~3e8
+    ]  # fmt: skip
+    for argv, says in cases:
+        start = time.perf_counter()
+        rc, lines = _run(argv, capsys)
+        assert rc == 2 and len(lines) == 1 and says in lines[0] and "memory budget" in lines[0], (argv, lines)
+        assert time.perf_counter() - start < 20.0 and not out.exists()
+    assert MEMORY_BUDGET == 2e9 and BYTES_PER_SAMPLE * 1.6e6 < MEMORY_BUDGET  # 26 min at 1 kHz fit
+    # --force lifts the budget (here made tiny, so that a 0.5 s recording exceeds it)
+    monkeypatch.setattr(teach_module, "MEMORY_BUDGET", 1e4)
+    rc, lines = _run(["record", "--out", str(out), "--duration", "0.5"], capsys)
+    assert rc == 2 and "more than the 10 kB memory budget" in lines[0], lines
+    assert main(["record", "--out", str(out), "--duration", "0.5", "--force"]) == 0
+    # the library's own checks, with their budget argument
+    t, q = _fast_recording()
+    with pytest.raises(ym.OptionError, match="memory budget"):
+        smooth_within_limits(t, q, Limits.of(MODEL), memory_budget=1e4)  # 81 knots × 1 kB
+    assert smooth_within_limits(t, q, Limits.of(MODEL), memory_budget=math.inf).scale > 1.0
+    with pytest.raises(ym.OptionError, match="memory_budget: expected a number of bytes > 0"):
+        check_memory(1, 1, "x", math.nan)

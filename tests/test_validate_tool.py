@@ -69,3 +69,39 @@ def test_bad_options_exit_2(argv, capsys):
         status = exc.code
     assert status == 2
     assert "error" in capsys.readouterr().err
+
+
+UR5 = ym.example_robots_dir() / "ur_description" / "urdf" / "ur5_robot.urdf"
+
+
+def _ur5_variant(tmp_path: Path, old: str, new: str) -> Path:
+    text = UR5.read_text()
+    assert text.count(old) >= 1
+    path = tmp_path / "arm.urdf"
+    path.write_text(text.replace(old, new, 1))
+    return path
+
+
+def _refused(capsys, argv: list[str]) -> str:
+    status = main(argv)
+    out, err = capsys.readouterr()
+    assert status == 2 and out == "" and err.count("\n") == 1 and "Traceback" not in err, err
+    return err
+
+
+@pytest.mark.parametrize("option", ["--urdf", "--robot"])
+def test_a_continuous_joint_is_refused_saying_what_is_supported(option, tmp_path, capsys):
+    path = _ur5_variant(tmp_path, '<joint name="wrist_3_joint" type="revolute">',
+                        '<joint name="wrist_3_joint" type="continuous">')  # fmt: skip
+    err = _refused(capsys, ["validate", option, str(path), "--states", "3"])
+    assert "joint 'wrist_3_joint': a continuous joint" in err
+    assert "supports revolute and prismatic joints only" in err and "--lock wrist_3_joint" in err
+    # the hint works: locked, the rest of the arm validates
+    assert main(["validate", option, str(path), "--lock", "wrist_3_joint", "--states", "3"]) == 0
+    assert "all checks passed" in capsys.readouterr().out
+
+
+def test_inverted_limits_are_refused_naming_the_joint(tmp_path, capsys):
+    path = _ur5_variant(tmp_path, 'lower="-3.14159265359" upper="3.14159265359"', 'lower="1.0" upper="-1.0"')
+    err = _refused(capsys, ["validate", "--urdf", str(path), "--states", "3"])
+    assert "'elbow_joint': lower position limit 1.0 exceeds the upper one -1.0" in err

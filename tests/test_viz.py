@@ -31,6 +31,7 @@ import signal
 import socket
 import subprocess
 import sys
+import time
 import urllib.request
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -368,3 +369,60 @@ def test_malformed_logs_name_the_missing_field(log8, tmp_path, capsys):
     assert main(["play", str(tmp_path / "nothing.npz")]) == 2
     assert "no such log file" in capsys.readouterr().err
     assert not (tmp_path / "x.html").exists()
+
+
+def _server_children(pid: int) -> list[int]:
+    """The child processes of ``pid`` running control.viz.server (from /proc)."""
+    out = []
+    for task in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            kids = (task / "children").read_text().split()
+        except OSError:
+            continue
+        for k in kids:
+            try:
+                cmd = Path(f"/proc/{k}/cmdline").read_bytes().split(b"\0")
+            except OSError:
+                continue
+            if b"control.viz.server" in cmd:
+                out.append(int(k))
+    return out
+
+
+def _gone(pid: int) -> bool:
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return True
+    return stat.rsplit(")", 1)[1].split()[0] == "Z"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize("sig", [signal.SIGHUP, signal.SIGKILL])
+def test_the_server_dies_with_youbot_play(log8, sig):
+    # the terminal closing (SIGHUP) or a SIGKILL ends `youbot play` without its cleanup: the
+    # meshcat server (in its own session) must not outlive it and hold its ports
+    port = _free_port()
+    proc = subprocess.Popen([sys.executable, str(PLAYBACK), str(log8), "--port", str(port)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    server = []
+    try:
+        for line in proc.stdout:
+            if line.startswith("open "):
+                break
+        server = _server_children(proc.pid)
+        assert len(server) == 1 and _listening(port)
+        proc.send_signal(sig)
+        proc.wait(timeout=20)
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline and not _gone(server[0]):
+            time.sleep(0.05)
+        assert _gone(server[0]), f"the server {server[0]} outlived its parent ({sig.name})"
+        assert not _listening(port)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        for pid in server:
+            if not _gone(pid):
+                os.kill(pid, signal.SIGKILL)

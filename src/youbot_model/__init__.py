@@ -14,6 +14,7 @@ differences and tangent coordinates).
 """
 
 from youbot_model import configuration, dynamics, lagrange, poe, screws
+from youbot_model.compare import check_same_robot, kinematic_difference
 from youbot_model.configuration import (
     JointCoordinates,
     angles,
@@ -51,6 +52,7 @@ from youbot_model.exceptions import (
     OptionError,
     ParameterError,
     PortInUseError,
+    RobotMismatchError,
     ShapeError,
     UnknownNameError,
     UnsupportedModelError,
@@ -78,6 +80,7 @@ __all__ = [
     "OptionError",
     "ParameterError",
     "PortInUseError",
+    "RobotMismatchError",
     "ShapeError",
     "UnknownNameError",
     "UnsupportedModelError",
@@ -85,6 +88,7 @@ __all__ = [
     "YoubotError",
     "angles",
     "as_model",
+    "check_same_robot",
     "configuration",
     "difference",
     "dynamics",
@@ -94,6 +98,7 @@ __all__ = [
     "generate_urdf",
     "integrate",
     "is_euclidean",
+    "kinematic_difference",
     "lagrange",
     "load",
     "load_example_robot",

@@ -18,6 +18,7 @@ __all__ = [
     "OptionError",
     "ParameterError",
     "PortInUseError",
+    "RobotMismatchError",
     "SafetyError",
     "SafetyEventLike",
     "ShapeError",
@@ -90,6 +91,12 @@ class NonFiniteError(YoubotError, ValueError):
 
 class OptionError(YoubotError, ValueError):
     """An option value outside its valid range (a negative period, a zero bandwidth, ...)."""
+
+
+class RobotMismatchError(OptionError):
+    """A model that should describe the same robot as another (a controller's *believed* model)
+    but has other joints or kinematics (:mod:`youbot_model.compare`); the message names the first
+    difference: which joint, what differs, both values."""
 
 
 class UnsupportedModelError(YoubotError, ValueError):

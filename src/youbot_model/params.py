@@ -6,12 +6,31 @@ layout, e.g. written by identification) holds, in SI units: the arm mount, the j
 [rad/s], ``damping`` [N·m·s/rad], ``friction`` [N·m]), the links (``mass`` [kg], ``com`` [m] in the
 link frame, ``inertia`` [kg·m²] about the centre of mass as ``[ixx, ixy, ixz, iyy, iyz, izz]``), the
 gripper and the base.  :func:`load_params` refuses a file that is not physically valid.
+
+Numbers are read as YAML 1.2 reads them: ``1e-3``, ``2E5`` or ``1.0e3`` (an exponent without a dot
+or without a sign: a string to YAML 1.1 and to PyYAML's own loaders) is the number 0.001,
+200000.0, 1000.0.
+
+Bounds (physically plausible for a robot arm; a value outside is a
+:class:`~youbot_model.exceptions.ParameterError` naming the item, the value and the bound):
+
+* joint ``effort``: ``0 < effort <=`` :data:`MAX_EFFORT` (1e4 N·m; N for the prismatic fingers);
+* joint ``velocity``: ``0 < velocity <=`` :data:`MAX_VELOCITY` (100 rad/s; m/s for the fingers);
+* joint ``lower``, ``upper``: ``|x| <=`` :data:`MAX_POSITION` (100 rad, about 16 turns; m for the
+  fingers) and ``lower < upper``;
+* every ``mass`` (links, base, wheels, plate, palm, finger): ``0 < mass <=`` :data:`MAX_MASS`
+  (1e4 kg);
+* inertias: symmetric, positive definite, principal moments satisfying the triangle inequality
+  (:func:`check_inertia`); every number finite.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+import re
+import tempfile
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
 from typing import Any, SupportsFloat
@@ -25,11 +44,16 @@ __all__ = [
     "ARM_JOINT_NAMES",
     "ARM_LINK_NAMES",
     "FINGER_JOINT_NAMES",
+    "MAX_EFFORT",
+    "MAX_MASS",
+    "MAX_POSITION",
+    "MAX_VELOCITY",
     "PARAM_SETS",
     "check_inertia",
     "inertia_matrix",
     "load_params",
     "params_path",
+    "plain_params_file",
     "urdf_dir",
     "validate_params",
 ]
@@ -42,6 +66,28 @@ ARM_LINK_NAMES = tuple(f"arm_link_{i}" for i in range(0, 6))
 FINGER_JOINT_NAMES = ("gripper_finger_joint_l", "gripper_finger_joint_r")
 
 _JOINT_KEYS = ("xyz", "rpy", "axis", "lower", "upper", "effort", "velocity")
+
+#: Largest joint effort limit a parameter file may give [N·m] (N for a prismatic joint).
+MAX_EFFORT = 1e4
+#: Largest joint velocity limit [rad/s] (m/s for a prismatic joint).
+MAX_VELOCITY = 100.0
+#: Largest |lower|, |upper| position limit [rad] (m for a prismatic joint): about 16 turns.
+MAX_POSITION = 100.0
+#: Largest mass of a body [kg].
+MAX_MASS = 1e4
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader that also reads the YAML 1.2 floats ``1e-3``, ``-2E+5``, ``1.0e3`` as
+    floats (YAML 1.1's float pattern requires a dot and a signed exponent: PyYAML's own loaders
+    return the string ``'1e-3'``)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
 
 
 def urdf_dir() -> Path:
@@ -77,7 +123,7 @@ def load_params(params: str | Path) -> dict[str, Any]:
     except OSError as exc:
         raise DescriptionError(path, f"cannot read the file: {exc}") from exc
     try:  # bytes: YAML decodes UTF-8/16 itself and reports a bad byte as a YAMLError
-        data = yaml.safe_load(raw)
+        data = yaml.load(raw, Loader=_Loader)  # a SafeLoader: no Python objects
     except yaml.YAMLError as exc:
         raise DescriptionError(path, f"not valid YAML: {exc}") from exc
     except (ValueError, RecursionError) as exc:  # e.g. an integer of > 4300 digits, nesting too deep
@@ -86,6 +132,23 @@ def load_params(params: str | Path) -> dict[str, Any]:
         raise DescriptionError(path, f"expected a mapping at the top level, got {type(data).__name__}")
     validate_params(data, path)
     return data
+
+
+@contextmanager
+def plain_params_file(params: str | Path) -> Iterator[Path]:
+    """The parameter set ``params`` read and validated (:func:`load_params`), as a temporary YAML
+    file whose numbers every YAML reader reads as numbers (``1e-3`` written ``0.001``): for
+    readers of YAML 1.1, such as xacro's ``load_yaml``.  The file is removed on leaving the
+    ``with`` block.
+
+    Raises:
+        as :func:`load_params`.
+    """
+    data = load_params(params)
+    with tempfile.TemporaryDirectory(prefix="youbot_params_") as tmp:
+        path = Path(tmp) / params_path(params).name
+        path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+        yield path
 
 
 def validate_params(data: dict[str, Any], path: object = "<params>") -> None:
@@ -116,10 +179,11 @@ def validate_params(data: dict[str, Any], path: object = "<params>") -> None:
     _check_body(b, "base_link", path)
     _vec(_entry(b, "box_size", path, "base"), 3, "box_size [m]", path, "base", positive=True)
     _vec(_entry(b, "caster_offsets", path, "base"), 3, "caster_offsets [m]", path, "base")
-    for key, unit in (("wheel_radius", "m"), ("wheel_width", "m"), ("wheel_mass", "kg")):
-        _positive(_entry(b, key, path, "base"), f"{key} [{unit}]", path, "base")
+    for key in ("wheel_radius", "wheel_width"):
+        _positive(_entry(b, key, path, "base"), f"{key} [m]", path, "base")
+    _mass(_entry(b, "wheel_mass", path, "base"), path, "base", "wheel_mass [kg]")
     plate = _mapping(_entry(b, "plate", path, "base"), path, "base: plate")
-    _positive(_entry(plate, "mass", path, "base plate"), "mass [kg]", path, "base plate")
+    _mass(_entry(plate, "mass", path, "base plate"), path, "base plate")
     _vec(_entry(plate, "xyz", path, "base plate"), 3, "xyz [m]", path, "base plate")
     _vec(_entry(plate, "size", path, "base plate"), 3, "size [m]", path, "base plate", positive=True)
     g = data["gripper"]
@@ -131,7 +195,7 @@ def validate_params(data: dict[str, Any], path: object = "<params>") -> None:
         _check_joint(finger_joints.get(name), name, path, damping=False)
     for part in ("palm", "finger"):
         entry = _mapping(g[part], path, f"gripper: {part}")
-        _positive(entry.get("mass"), "mass [kg]", path, f"gripper {part}")
+        _mass(entry.get("mass"), path, f"gripper {part}")
         _vec(entry.get("size"), 3, "size [m]", path, f"gripper {part}", positive=True)
     palm = g["palm"]
     for key, unit in (("xyz", "m"), ("rpy", "rad"), ("com", "m")):
@@ -189,11 +253,17 @@ def _check_joint(j: object, name: str, path: object, damping: bool = True) -> No
     axis = _vec(j["axis"], 3, "axis", path, name)
     if not math.isclose(math.hypot(*axis.tolist()), 1.0, rel_tol=1e-9):  # hypot: no overflow
         raise ParameterError(f"axis must be a unit vector, got {axis.tolist()}", path, name)
+    # the arm's joints are revolute, the fingers (no damping entry) prismatic
+    rad, effort, speed = ("rad", "N*m", "rad/s") if damping else ("m", "N", "m/s")
     lo, hi = _num(j["lower"], "lower", path, name), _num(j["upper"], "upper", path, name)
+    for key, x in (("lower", lo), ("upper", hi)):
+        if abs(x) > MAX_POSITION:
+            raise ParameterError(f"{key} limit {x:g} {rad} is not plausible: expected |{key}| <= "
+                                 f"{MAX_POSITION:g} {rad}", path, name)  # fmt: skip
     if not lo < hi:
         raise ParameterError(f"lower limit {lo} must be below upper limit {hi}", path, name)
-    _positive(j["effort"], "effort", path, name)
-    _positive(j["velocity"], "velocity", path, name)
+    _bounded(j["effort"], f"effort [{effort}]", MAX_EFFORT, path, name)
+    _bounded(j["velocity"], f"velocity [{speed}]", MAX_VELOCITY, path, name)
     if damping:
         for key in ("damping", "friction"):
             if _num(j[key], key, path, name) < 0.0:
@@ -206,7 +276,7 @@ def _check_body(b: object, name: str, path: object) -> None:
     for key in ("mass", "com", "inertia"):
         if key not in b:
             raise DescriptionError(path, f"link '{name}': missing entry '{key}'")
-    _positive(b["mass"], "mass [kg]", path, name)
+    _mass(b["mass"], path, name)
     _vec(b["com"], 3, "com [m]", path, name)
     six = _vec(b["inertia"], 6, "inertia [ixx, ixy, ixz, iyy, iyz, izz] [kg*m^2]", path, name)
     check_inertia(inertia_matrix(six), name, path)
@@ -253,6 +323,19 @@ def _positive(v: object, what: str, path: object, item: str) -> float:
     if x <= 0.0:
         raise ParameterError(f"{what} must be positive, got {_show(v)}", path, item)
     return x
+
+
+def _bounded(v: object, what: str, bound: float, path: object, item: str) -> float:
+    """A number in ``(0, bound]`` (``what`` names it with its unit)."""
+    x = _positive(v, what, path, item)
+    if x > bound:
+        raise ParameterError(f"{what} must be at most {bound:g} (a physically plausible bound), got "
+                             f"{_show(v)}", path, item)  # fmt: skip
+    return x
+
+
+def _mass(v: object, path: object, item: str, what: str = "mass [kg]") -> float:
+    return _bounded(v, what, MAX_MASS, path, item)
 
 
 def _vec(v: object, n: int, what: str, path: object, item: str, positive: bool = False) -> np.ndarray:

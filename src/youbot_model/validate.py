@@ -19,7 +19,7 @@ import pinocchio as pin
 
 from youbot_model import dynamics, lagrange, poe
 from youbot_model.conventions import ARM_JOINTS, from_thesis, to_thesis
-from youbot_model.exceptions import ParameterError, UnknownNameError
+from youbot_model.exceptions import ParameterError, UnknownNameError, UnsupportedModelError
 from youbot_model.params import check_inertia
 
 __all__ = [
@@ -64,12 +64,34 @@ def _rel(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.abs(a - b).max() / max(1.0, float(np.abs(b).max())))
 
 
+#: Pinocchio's continuous (unbounded revolute) joint models.
+_CONTINUOUS = ("JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRevoluteUnboundedUnaligned")
+
+
+def _unsupported(model: pin.Model, exc: UnsupportedModelError) -> str:
+    """What :func:`validate_model` says of a model the thesis' formulas cannot represent."""
+    name = exc.joint
+    if name is not None and model.existJointName(name):
+        kind = model.joints[model.getJointId(name)].shortname()
+        if kind in _CONTINUOUS:
+            return (f"a continuous joint ({kind}): the PoE/Lagrange comparison supports revolute and "
+                    f"prismatic joints only (lock it: --lock {name}; or give it limits: type=\"revolute\")")
+    return f"{exc.problem}; the PoE/Lagrange comparison supports serial chains of 1-dof joints"
+
+
 def random_states(model: pin.Model, n: int, seed: int) -> list[tuple[np.ndarray, ...]]:
     """``n`` states (q, q̇, q̈, q̇_r, q̈_r): q uniform in the limits (±π where unbounded),
     the rest standard normal [rad/s, rad/s²]."""
     rng = np.random.default_rng(seed)
     lo = np.clip(model.lowerPositionLimit, -np.pi, np.pi)
     hi = np.clip(model.upperPositionLimit, -np.pi, np.pi)
+    bad = np.flatnonzero(~(lo <= hi))  # NaN too
+    if bad.size:
+        k = int(bad[0])
+        joints = [j for j in range(1, model.njoints) if model.joints[j].idx_q <= k]
+        a, b = float(model.lowerPositionLimit[k]), float(model.upperPositionLimit[k])
+        raise ParameterError(f"lower position limit {a!r} exceeds the upper one {b!r}: no state to draw",
+                             item=model.names[joints[-1]] if joints else None)  # fmt: skip
     return [
         (rng.uniform(lo, hi), *rng.standard_normal((4, model.nv)))
         for _ in range(n)
@@ -97,11 +119,16 @@ def validate_model(
 
     Raises:
         UnknownNameError: ``tool_frame`` is not a frame of ``model``.
-        poe.UnsupportedModelError: ``model`` is not a serial chain of 1-dof joints.
+        UnsupportedModelError: ``model`` is not a serial chain of revolute and prismatic joints
+            (a continuous joint, a free-flyer, a branch), naming the joint.
+        ParameterError: a joint's lower position limit exceeds its upper one.
     """
     if not model.existFrame(tool_frame):
         raise UnknownNameError("frame", tool_frame, [f.name for f in model.frames])
-    pm = poe.extract(model, tool_frame)
+    try:
+        pm = poe.extract(model, tool_frame)
+    except UnsupportedModelError as exc:
+        raise UnsupportedModelError(_unsupported(model, exc), exc.joint) from None
     data = model.createData()
     fid = model.getFrameId(tool_frame)
     pi = dynamics.parameter_vector(model)

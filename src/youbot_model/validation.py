@@ -17,17 +17,35 @@ from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError
 __all__ = ["as_float_vector", "as_matrix", "as_positive", "as_seed", "as_vector", "is_integer", "is_real"]
 
 
+def _real_array(x: object, name: str, what: str, unit: str) -> np.ndarray:
+    """``x`` as a float64 array, refusing what is not real numbers: strings, complex numbers
+    (whose imaginary part a float64 conversion would drop), dates, objects that are not reals."""
+    if type(x) is np.ndarray and x.dtype == np.float64:
+        return x
+    try:
+        raw = np.asarray(x)
+    except (TypeError, ValueError) as exc:  # e.g. ragged nesting
+        raise ShapeError(f"{name}: expected {what}{_u(unit)}, got {x!r}") from exc
+    kind = raw.dtype.kind
+    if kind == "O" and all(isinstance(v, numbers.Real) for v in raw.ravel().tolist()):
+        kind = "f"  # Python numbers of mixed types (or too large for an int64): converted below
+    if kind not in "biuf":
+        raise ShapeError(f"{name}: expected {what}{_u(unit)} (real numbers), got dtype {raw.dtype}: {x!r}")
+    try:
+        return raw.astype(np.float64, copy=False)
+    except (TypeError, ValueError, OverflowError) as exc:  # an integer beyond the float64 range
+        raise ShapeError(f"{name}: expected {what}{_u(unit)}, got {x!r}") from exc
+
+
 def as_float_vector(x: object, n: int, name: str, unit: str = "") -> np.ndarray:
     """Return ``x`` as a float64 vector of length ``n``, NaN and infinity allowed (for callers
     that handle non-finite values themselves, e.g. a fail-safe controller's sample check).
 
     Raises:
-        ShapeError: ``x`` is not numbers, or not a vector of length ``n``.
+        ShapeError: ``x`` is not real numbers (strings and complex numbers are refused, the
+            message names the dtype), or not a vector of length ``n``.
     """
-    try:
-        a = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ShapeError(f"{name}: expected {n} numbers{_u(unit)}, got {x!r}") from exc
+    a = _real_array(x, name, f"{n} numbers", unit)
     if a.shape != (n,):
         raise ShapeError(f"{name}: expected shape ({n},){_u(unit)}, got shape {a.shape}")
     return a
@@ -43,7 +61,8 @@ def as_vector(x: object, n: int, name: str, unit: str = "") -> np.ndarray:
         unit: unit of the quantity, for the message (e.g. ``"rad"``).
 
     Raises:
-        ShapeError: ``x`` is not a vector of length ``n``.
+        ShapeError: ``x`` is not real numbers (e.g. strings, complex), or not a vector of
+            length ``n``.
         NonFiniteError: ``x`` holds NaN or infinity.
     """
     a = as_float_vector(x, n, name, unit)
@@ -54,10 +73,7 @@ def as_vector(x: object, n: int, name: str, unit: str = "") -> np.ndarray:
 
 def as_matrix(x: object, shape: tuple[int, int], name: str, unit: str = "") -> np.ndarray:
     """Return ``x`` as a finite float64 matrix of the given shape (see :func:`as_vector`)."""
-    try:
-        a = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ShapeError(f"{name}: expected a {shape} matrix{_u(unit)}, got {x!r}") from exc
+    a = _real_array(x, name, f"a {shape} matrix", unit)
     if a.shape != tuple(shape):
         raise ShapeError(f"{name}: expected shape {tuple(shape)}{_u(unit)}, got shape {a.shape}")
     if not np.all(np.isfinite(a)):

@@ -10,6 +10,8 @@ median.  ``--robot NAME|URDF`` (and ``--tool FRAME``) times another arm instead:
 table and its ``frantic``.  ``--scaling`` times the control step across arms of 5, 6, 7, 8 and
 10 joints against its floor, the bare Pinocchio calls (:mod:`control.experiments.bench.scaling`),
 and prints joints → medians, the ratio and the fitted growth.  Exit status 0, 2 for a user error.
+Before any work the options are checked: ``--json FILE`` must be writable, and the run that
+``--repeat`` and ``--sim-duration`` ask for must fit :data:`TIME_BUDGET_S` (:func:`check_budget`).
 """
 
 from __future__ import annotations
@@ -19,17 +21,77 @@ import json
 import sys
 from pathlib import Path
 
-from control.apps.parser import arg_type, non_negative_int, positive_float, positive_int
+from control.apps.parser import arg_type, non_negative_int, positive_int
 from control.sim.logs import jsonable
 from youbot_model.exceptions import OptionError
 
-__all__ = ["HELP", "NAME", "add_arguments", "run"]
+__all__ = ["HELP", "MAX_SIM_DURATION_S", "NAME", "REPEAT_COST_S", "SIM_COST", "TIME_BUDGET_S",
+           "add_arguments", "check_budget", "check_writable", "estimated_seconds", "run"]
 
 NAME = "bench"
 HELP = "time the control step, the thesis formulas and the closed loop"
 
+#: The wall time one run of the benchmark may take [s]: the options are checked against it before
+#: any work (a typo such as ``--repeat 1000000000`` is refused, not started).
+TIME_BUDGET_S = 3600.0
+#: Estimated cost of one ``--repeat`` unit on one model [s]: every quantity once, the fast ones
+#: (~0.3 ms together) and the thesis formulas (~1.5 ms) on the reference machine, with margin.
+REPEAT_COST_S = 2.5e-3
+#: Wall seconds per simulated second of the three ``frantic`` closed loops together (real-time
+#: factors of about 80, 35 and 80 on the reference machine: 0.05 s/s), with margin.
+SIM_COST = 0.1
+#: The largest ``--sim-duration`` [s]: every period is logged (~1 kB per sample), so 600 s
+#: (ten times the scenario's 60 s) is about 0.6 GB of log per closed loop.
+MAX_SIM_DURATION_S = 600.0
 #: ``--repeat``: a timing needs at least 5 calls (a median and a p99 of fewer mean nothing).
 _REPEAT = arg_type(int, lambda v: v >= 5, "at least 5 calls")
+#: ``--sim-duration``: simulated seconds in (0, MAX_SIM_DURATION_S].
+_SIM_DURATION = arg_type(float, lambda v: 0 < v <= MAX_SIM_DURATION_S,
+                         f"a number of simulated seconds in (0, {MAX_SIM_DURATION_S:g}]")  # fmt: skip
+
+
+def estimated_seconds(repeat: int, sim_duration: float, models: int, rounds: int = 1) -> float:
+    """The estimated wall time [s] of a benchmark run: ``repeat`` calls per quantity on ``models``
+    models and ``sim_duration`` simulated seconds of the closed loops, ``rounds`` times (see
+    :data:`REPEAT_COST_S`, :data:`SIM_COST`)."""
+    return rounds * (repeat * models * REPEAT_COST_S + sim_duration * SIM_COST)
+
+
+def check_budget(args: argparse.Namespace) -> None:
+    """Refuse options whose estimated run exceeds :data:`TIME_BUDGET_S`, before any work.
+
+    Raises:
+        OptionError: naming the options and the estimate.
+    """
+    repeat = args.repeat if args.repeat is not None else (30 if args.quick else 5000)
+    dur = args.sim_duration if args.sim_duration is not None else (0.1 if args.quick else 5.0)
+    models = 5 if args.scaling else 1 if args.robot and args.robot != "youbot" else len(args.base or "ab")
+    sides = 2 * args.rounds if args.against else 1
+    est = estimated_seconds(repeat, 0.0 if args.scaling else dur, models, sides)
+    if est > TIME_BUDGET_S:
+        raise OptionError(f"--repeat {repeat}, --sim-duration {dur:g}: an estimated {est:.3g} s of wall "
+                          f"time, more than the {TIME_BUDGET_S:g} s one run may take (about "
+                          f"{REPEAT_COST_S * 1e3:g} ms per repeat and model, {SIM_COST:g} s per simulated "
+                          "second)")  # fmt: skip
+
+
+def check_writable(path: str, option: str = "--json") -> None:
+    """Refuse an output file that cannot be written, before any work: its folder must exist and
+    take a new file (one is created and removed), and it must not be a folder.
+
+    Raises:
+        OptionError: naming ``option``, the path and why.
+    """
+    import tempfile
+
+    target = Path(path)
+    if target.is_dir():
+        raise OptionError(f"{option} {path}: is a folder; give a file name")
+    try:
+        with tempfile.NamedTemporaryFile(dir=target.parent if str(target.parent) else ".", prefix=".bench-"):
+            pass
+    except OSError as exc:
+        raise OptionError(f"{option} {path}: cannot write there ({exc.strerror or exc})") from None
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -39,8 +101,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", metavar="FILE", help="write the results as JSON")
     p.add_argument("--repeat", type=_REPEAT, default=None,
                    help="calls per quantity, >= 5 (default 5000, reference 1000; quick 30)")  # fmt: skip
-    p.add_argument("--sim-duration", type=positive_float, default=None,
-                   help="simulated seconds of frantic (default 5; quick 0.1)")  # fmt: skip
+    p.add_argument("--sim-duration", type=_SIM_DURATION, default=None,
+                   help=f"simulated seconds of frantic, at most {MAX_SIM_DURATION_S:g} (default 5; quick "
+                        f"0.1); --repeat and --sim-duration must fit {TIME_BUDGET_S:g} s")  # fmt: skip
     p.add_argument("--base", action="append", choices=("fixed", "yaw", "planar"),
                    help="model variant(s) (default fixed and planar)")  # fmt: skip
     p.add_argument("--robot", metavar="NAME|URDF",
@@ -110,6 +173,9 @@ def run(args: argparse.Namespace) -> int:
     """Run the benchmark (or the side-by-side comparison), print the report, write ``--json``; 0."""
     from control.experiments import bench
 
+    if args.json:
+        check_writable(args.json)
+    check_budget(args)
     if args.scaling:
         return _scaling(args)
     arm = args.robot if args.robot and args.robot != "youbot" else None

@@ -15,6 +15,12 @@ whose ``matrices`` is empty) — one line on stderr says so; a pass needs at lea
 Exit status 2 for a user error: a bad option, an unreadable file, or a ``--from-json`` file that
 is not a faults.json (not JSON, not an object, a missing or ill-typed field:
 :func:`~control.experiments.faults.load_doc`'s ``LogError``, naming the file and the field).
+
+OUT is written as a whole (the tool owns the folder): faults.json, faults.md and events.log go into
+a fresh temporary folder next to OUT, which replaces OUT once they are all written
+(:func:`youbot_model.files.atomic_directory`; other files a user kept in OUT are carried over).
+An interrupted run leaves the previous OUT as it was: never a new events.log beside an old
+faults.json.
 """
 
 from __future__ import annotations
@@ -44,8 +50,9 @@ from control.experiments.faults import (
 )
 from control.sim.logs import jsonable
 from youbot_model.exceptions import OptionError
+from youbot_model.files import atomic_directory
 
-__all__ = ["HELP", "NAME", "add_arguments", "run"]
+__all__ = ["HELP", "NAME", "OWNED", "add_arguments", "run"]
 
 NAME = "faults"
 HELP = "fault injection under the SafeController: every fault × plant against its a-priori bound"
@@ -86,8 +93,13 @@ def _show(r: dict[str, Any]) -> None:
           f"({r['wall_time_s']:.1f} s)", flush=True)  # fmt: skip
 
 
-def _run_matrices(args: argparse.Namespace, out: Path) -> dict[str, Any]:
-    """Run the chosen matrices, write OUT/faults.json (and OUT/events.log); the document."""
+#: The entries of OUT that ``youbot faults`` writes (its stale ones are not kept).
+OWNED = ("faults.json", "faults.md", "events.log")
+
+
+def _run_matrices(args: argparse.Namespace, out: Path, shown: Path) -> dict[str, Any]:
+    """Run the chosen matrices, write ``out``/faults.json (and events.log); the document
+    (``shown``: the folder the printed paths name)."""
     out.mkdir(parents=True, exist_ok=True)
     handler: logging.Handler = logging.NullHandler()
     if not args.no_events_log:
@@ -122,9 +134,9 @@ def _run_matrices(args: argparse.Namespace, out: Path) -> dict[str, Any]:
     n_runs = sum(len(m["runs"]) for m in mats)
     summary = ", ".join(f"{m['name']} {sum(not r['passed'] for r in m['runs'])}/{len(m['runs'])} "
                         "failed" for m in mats)  # fmt: skip
-    print(f"faults: {n_runs} runs in {wall:.1f} s ({summary}); {out / 'faults.json'}, "
-          f"{out / 'faults.md'}"
-          + ("" if args.no_events_log else f", {out / 'events.log'}"))  # fmt: skip
+    print(f"faults: {n_runs} runs in {wall:.1f} s ({summary}); {shown / 'faults.json'}, "
+          f"{shown / 'faults.md'}"
+          + ("" if args.no_events_log else f", {shown / 'events.log'}"))  # fmt: skip
     return doc
 
 
@@ -133,16 +145,15 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if args.from_json:
         doc = load_doc(args.from_json)
+        print(render_markdown(doc), end="")
     else:
         if args.duration < 7.0:
             raise OptionError(f"--duration: the faults happen up to t = 6.3 s; expected >= 7 s, got "
                               f"{args.duration:g}")  # fmt: skip
-        doc = _run_matrices(args, out)
-    md = render_markdown(doc)
-    if not args.from_json:
-        (out / "faults.md").write_text(md)
-    else:
-        print(md, end="")
+        with atomic_directory(out, owned=OWNED) as tmp:
+            doc = _run_matrices(args, tmp, out)
+            md = render_markdown(doc)
+            (tmp / "faults.md").write_text(md)
     checked = [m for m in doc["matrices"] if m["checked"]]
     if not checked or not all(m["runs"] for m in checked):
         src = args.from_json or "this run"

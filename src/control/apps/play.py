@@ -9,6 +9,8 @@ LOG is a ``log.npz`` (or its folder) or a recording: a CSV, a ``rostopic echo -p
 ``.bag`` or a ROS 2 bag directory of ``sensor_msgs/JointState`` (``--topic``), or a ``.npz``
 with just ``t`` and ``q``; a recording's tool path comes from forward kinematics, and its sample
 times and joint limits are checked (exit 2 and one line; ``--force``: a warning, and go on).
+A log with a non-finite time or joint position is refused, naming the first such sample's index
+and time (the playback would otherwise stop there without a word).
 ``--robot NAME|URDF`` (and ``--tool FRAME``) is the model to draw and to compute the forward
 kinematics with instead of the youBot variant the log implies (a log of another arm written by
 ``youbot simulate --robot`` names its robot, which is used by default); an arm other than the
@@ -108,6 +110,7 @@ def run(args: argparse.Namespace) -> int:
     log = load_log(args.log, topic=args.topic, convention=args.convention, check=True, force=args.force,
                    robot=robot_option(args))  # fmt: skip
     warn(f"youbot {NAME}", log.notes)
+    log.check_finite("q", purpose="the playback would stop there")
     opts = {"speed": args.speed, "start": args.start, "stop": args.stop, "fps": args.fps,
             "repetitions": args.repeat}  # fmt: skip
     if args.html:

@@ -4,6 +4,9 @@ LOG is what ``youbot play`` reads (a recording is read and checked the same way;
 reference, so only the figures of its fields are drawn).  ``--robot NAME|URDF`` (and ``--tool
 FRAME``) is the model of the log instead of the youBot variant it implies: the forward
 kinematics of a recording's tool path, the true parameters the weights are compared with.
+A log that gives none of the asked figures (all its joint positions non-finite, or ``--figure
+weights`` of a log without weights) is refused: exit status 2 and one line, no empty folder of
+blank figures.
 """
 
 from __future__ import annotations

@@ -9,11 +9,19 @@ integrators (thesis eq. 23; of the options only ``--period``, ``--revolutions``,
 (:func:`youbot_model.load_robot`), ``--tool FRAME`` sets the run's tool frame; the Cartesian and
 kinematic scenarios are the youBot's.  Exit status 0 when the run was stable, 1 when not, 2 for
 a user error.
+
+Nothing is left half written: ``--out DIR`` is written as a whole (the tool owns the folder).
+The run's files — ``log.npz``, ``result.json`` and the ``--plots`` / ``--html`` outputs that lie
+inside DIR — go into a fresh temporary folder next to DIR, which replaces DIR when they are all
+written (:func:`youbot_model.files.atomic_directory`; other files a user kept in DIR are carried
+over).  An interrupted run leaves the previous DIR as it was.  A playback file outside DIR is
+written atomically on its own.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 from pathlib import Path
 from typing import Any
 
@@ -21,8 +29,9 @@ from control.apps.parser import non_negative_float, non_negative_int, positive_f
 from control.experiments.scenarios import CONTROLLERS, REGISTRY
 from control.sim.plants import KINDS
 from youbot_model.exceptions import OptionError
+from youbot_model.files import atomic_directory
 
-__all__ = ["HELP", "NAME", "add_arguments", "print_metrics", "run"]
+__all__ = ["HELP", "NAME", "OWNED", "add_arguments", "print_metrics", "run"]
 
 NAME = "simulate"
 HELP = "run a named scenario of the thesis (closed loop or kinematic)"
@@ -69,18 +78,45 @@ def run(args: argparse.Namespace) -> int:
         raise OptionError("--html plays the youBot back; it does not apply with --robot")
     if args.tool is not None:
         robot["tool"] = args.tool
-    res = scenarios.run_scenario(
-        args.scenario, plant=args.plant, controller=args.controller, period=args.period,
-        jitter=args.jitter, duration=args.duration, perturb=args.perturb, seed=args.seed,
-        out=Path(args.out) if args.out else None, params=args.params,
-        observer=True if args.observer else None, rich_friction=args.rich_friction,
-        revolutions=args.revolutions, **robot,
-    )  # fmt: skip
-    metrics = res.metrics
-    print_metrics(metrics)
-    if args.html or args.plots:
-        _artefacts(res, args)
+    with contextlib.ExitStack() as stack:
+        out = None
+        if args.out:
+            out = stack.enter_context(atomic_directory(args.out, owned=OWNED))
+            args = _inside(args, Path(args.out), out)
+        res = scenarios.run_scenario(
+            args.scenario, plant=args.plant, controller=args.controller, period=args.period,
+            jitter=args.jitter, duration=args.duration, perturb=args.perturb, seed=args.seed,
+            out=out, params=args.params,
+            observer=True if args.observer else None, rich_friction=args.rich_friction,
+            revolutions=args.revolutions, **robot,
+        )  # fmt: skip
+        metrics = res.metrics
+        print_metrics(metrics)
+        if args.html or args.plots:
+            _artefacts(res, args)
     return 0 if metrics.get("stable", True) else 1
+
+
+#: The entries of ``--out DIR`` that ``youbot simulate`` writes (its stale ones are not kept).
+OWNED = ("log.npz", "result.json", "plots", "playback.html")
+
+
+def _inside(args: argparse.Namespace, target: Path, tmp: Path) -> argparse.Namespace:
+    """``args`` with the ``--plots`` / ``--html`` paths inside ``target`` moved into ``tmp``
+    (the temporary folder that becomes ``target``); the printed paths stay the user's."""
+    new = argparse.Namespace(**vars(args))
+    new.shown = {}
+    for name in ("plots", "html"):
+        value = getattr(args, name)
+        if not value:
+            continue
+        try:
+            rel = Path(value).resolve().relative_to(target.resolve())
+        except ValueError:
+            continue
+        setattr(new, name, str(tmp / rel))
+        new.shown[name] = value
+    return new
 
 
 def _artefacts(result: object, args: argparse.Namespace) -> None:
@@ -88,16 +124,17 @@ def _artefacts(result: object, args: argparse.Namespace) -> None:
     from control.sim.logs import load_log
 
     log = load_log(result)
+    shown = getattr(args, "shown", {})
     if args.plots:
         from control.viz.plots import plot_log
 
         files = plot_log(log, args.plots)
-        print(f"  plots: {len(files)} files in {args.plots}")
+        print(f"  plots: {len(files)} files in {shown.get('plots', args.plots)}")
     if args.html:
         from control.viz.playback import write_html
 
         info = write_html(log, args.html)
-        print(f"  playback: {args.html} ({info.describe()})")
+        print(f"  playback: {shown.get('html', args.html)} ({info.describe()})")
 
 
 def print_metrics(metrics: dict[str, Any]) -> None:

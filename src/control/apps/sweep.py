@@ -6,23 +6,38 @@ The design is a grid of the swept axes (``a,b,c`` values, ``LO:HI:N`` ranges) or
 to a CSV table (default OUT/runs.csv), one flushed line per finished run; the same command on the
 same table resumes: the runs already in it are skipped.  Then OUT/summary.json and the maps.
 
+Every run's options are checked before the first run (a mistake is exit status 2 and one line,
+not a table of failed runs), and the table is locked while the sweep writes it: a second sweep on
+the same table exits 2 at once ("table X is being written by another sweep (pid N)").
+
+SIGINT (Ctrl-C) and SIGTERM are handled alike: the runs in progress are dropped, their workers
+killed (no child process is left behind), the table keeps every complete row, one line on stderr
+says so, and the exit status is 130 (SIGINT) or 143 (SIGTERM); run the same command again to
+resume.  Signals that arrive while the sweep is stopping are ignored.  The summary and the maps are
+written atomically, each file on its own (OUT also holds the table, which the tool appends to and
+never replaces): summary.json is written last and names the maps it goes with (``maps``).
+
 Exit status 0 when every run of the design is in the table, 1 when some are pending (``--limit``,
-or runs lost with a worker), 2 for a user error, 130 when interrupted (the table keeps the rows
-written: run the same command again to resume).
+or runs lost with a worker), 2 for a user error, 130 / 143 when interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import signal
 import sys
+from collections.abc import Iterator
 from pathlib import Path
+from types import FrameType
 
 from control.apps.parser import non_negative_int, positive_float, positive_int
 from control.experiments.sweep import (
     DEFAULT_SETTINGS,
     MAP_AXES,
     RunSpec,
+    SweepResult,
     grid,
     parse_values,
     plot_maps,
@@ -33,8 +48,9 @@ from control.experiments.sweep import (
     summary_text,
 )
 from control.sim.logs import jsonable
+from youbot_model.files import atomic_write_text
 
-__all__ = ["HELP", "NAME", "add_arguments", "run"]
+__all__ = ["HELP", "NAME", "Interrupted", "add_arguments", "run"]
 
 NAME = "sweep"
 HELP = "gain maps: sweep the adaptive controller's gains, stability and final error per run"
@@ -94,6 +110,37 @@ def _design(args: argparse.Namespace) -> list[RunSpec]:
     return grid(axes, **settings)
 
 
+class Interrupted(KeyboardInterrupt):
+    """The sweep got SIGINT or SIGTERM (``signum``); raised where the sweep was."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = int(signum)
+
+
+@contextlib.contextmanager
+def _signals_interrupt() -> Iterator[None]:
+    """SIGINT and SIGTERM raise :class:`Interrupted` (the first one; the later ones are ignored
+    until the process exits); the previous handlers come back when no signal came."""
+    sigs = (signal.SIGINT, signal.SIGTERM)
+
+    came: list[int] = []
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        for s in sigs:
+            signal.signal(s, signal.SIG_IGN)
+        came.append(signum)
+        raise Interrupted(signum)
+
+    old = {s: signal.signal(s, handler) for s in sigs}
+    try:
+        yield
+    finally:
+        if not came:
+            for s, h in old.items():
+                signal.signal(s, h)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the design's missing runs, then the summary and the maps; the exit status."""
     specs = _design(args)
@@ -102,20 +149,33 @@ def run(args: argparse.Namespace) -> int:
         print(f"{len(specs)} runs; table {table}")
         return 0
     try:
-        res = run_sweep(specs, table, workers=args.workers, scheduler=args.scheduler,
-                        progress=False if args.no_progress else None, limit=args.limit)  # fmt: skip
-    except KeyboardInterrupt:
-        n = len(read_table(table))
-        print(f"youbot {NAME}: interrupted; {table} holds {n} rows: run the same command again to resume",
-              file=sys.stderr)  # fmt: skip
+        with _signals_interrupt():
+            try:
+                res = run_sweep(specs, table, workers=args.workers, scheduler=args.scheduler,
+                                progress=False if args.no_progress else None, limit=args.limit)  # fmt: skip
+                return _report(args, specs, table, res)
+            except KeyboardInterrupt as exc:
+                signal.signal(signal.SIGINT, signal.SIG_IGN)  # stopping: later signals are ignored
+                signal.signal(signal.SIGTERM, signal.SIG_IGN)
+                signum = exc.signum if isinstance(exc, Interrupted) else int(signal.SIGINT)
+                n = len(read_table(table))
+                print(f"youbot {NAME}: interrupted ({signal.Signals(signum).name}); {table} holds {n} rows: "
+                      "run the same command again to resume", file=sys.stderr, flush=True)  # fmt: skip
+                return 128 + signum
+    except KeyboardInterrupt:  # a signal between the sweep's end and the handlers' restore
         return 130
+
+
+def _report(args: argparse.Namespace, specs: list[RunSpec], table: Path, res: SweepResult) -> int:
+    """Print the counts, write the summary (last, naming its maps) and the maps; the exit status."""
     print(f"sweep: {len(specs)} runs: {res.ran} run now, {res.skipped} already in {table}, "
           f"{res.pending} pending" + (f" ({res.lost} lost with their worker)" if res.lost else ""))
     if not args.no_maps and res.rows:
         summary = summarize(res.rows, by=args.map_y)
         files = plot_maps(res.rows, args.out, y_axis=args.map_y)
         path = Path(args.out) / "summary.json"
-        path.write_text(json.dumps(jsonable(summary), indent=1, allow_nan=False) + "\n")
+        summary = {**summary, "maps": [Path(f).name for f in files]}
+        atomic_write_text(path, json.dumps(jsonable(summary), indent=1, allow_nan=False) + "\n")
         print(summary_text(summary))
         print(f"  maps: {', '.join(str(f) for f in files)}; summary: {path}")
     return 0 if res.pending == 0 else 1

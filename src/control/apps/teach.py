@@ -5,6 +5,14 @@
 ``(t, q)`` within the joint position, velocity and acceleration limits and replays it with the
 adaptive controller (:mod:`control.experiments.teach`).  Exit status 0 when the run was stable,
 1 when not, 2 for a user error (one line on stderr).
+
+``--vmax`` and ``--amax`` may only tighten the model's limits (its URDF velocity limits and the
+toolkit's acceleration bound :data:`~control.experiments.teach.ACCELERATION_LIMIT`): a larger
+value is a user error naming the model's limit; the replay's ``velocity_ratio`` and
+``acceleration_ratio`` are measured against the model's limits.  A run whose estimated memory
+exceeds :data:`~control.experiments.teach.MEMORY_BUDGET` (a long ``--duration``, a tiny
+``--knot-spacing``, a replay slowed down by a tiny ``--vmax``) is refused before any work unless
+``--force`` is given (:mod:`control.experiments.teach.budget`).
 """
 
 from __future__ import annotations
@@ -23,7 +31,7 @@ from control.experiments import teach
 from control.experiments.results import save
 from control.sim.plants import KINDS
 from control.sim.simulation import SimResult
-from youbot_model.exceptions import LogError
+from youbot_model.exceptions import LogError, OptionError
 
 __all__ = ["HELP", "NAME", "add_arguments", "run"]
 
@@ -56,13 +64,22 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     rep.add_argument("--margin", type=non_negative_float, default=teach.POSITION_MARGIN,
                      help="kept from position limits [rad]")  # fmt: skip
     rep.add_argument("--amax", type=positive_float, default=teach.ACCELERATION_LIMIT,
-                     help="acceleration limit [rad/s^2]")  # fmt: skip
-    rep.add_argument("--vmax", type=positive_float, help="velocity limit [rad/s] (default the model's)")
+                     help=f"acceleration limit [rad/s^2], at most the toolkit's {teach.ACCELERATION_LIMIT:g} "
+                          "(the default)")  # fmt: skip
+    rep.add_argument("--vmax", type=positive_float,
+                     help="velocity limit [rad/s], at most the model's (the default)")  # fmt: skip
     for q in (rec, rep):
+        q.add_argument("--force", action="store_true",
+                       help=f"go past the {teach.MEMORY_BUDGET / 1e9:g} GB memory budget (a long recording, "
+                            "fine knots, a slow replay)")  # fmt: skip
         q.add_argument("--plant", choices=KINDS, default="pinocchio")
         q.add_argument("--period", type=_PERIOD, default=1e-3,
                        help=f"control period [s], in [{_LO:g}, {_HI:g}] (default 1e-3)")  # fmt: skip
         q.add_argument("--seed", type=non_negative_int, default=0, help="simulation seed, an integer >= 0")
+
+
+def _budget(args: argparse.Namespace) -> float:
+    return math.inf if args.force else teach.MEMORY_BUDGET
 
 
 def _write(result: SimResult, out: Path, robot: pin.RobotWrapper, extra: dict[str, Any]) -> None:
@@ -80,7 +97,7 @@ def _record(args: argparse.Namespace) -> int:
     out = Path(args.out)
     robot = ym.load("fixed")
     res = teach.record_hand_guided(robot, args.plant, duration=args.duration, period=args.period,
-                                   seed=args.seed, progress=None)  # fmt: skip
+                                   seed=args.seed, progress=None, memory_budget=_budget(args))  # fmt: skip
     _write(res, out, robot, {"scenario": "teach-record", "plant": args.plant, "controller": "gravity"})
     print(f"recorded {res.log['t'].size} samples of hand guiding ({args.plant} plant) into {out}/log.npz")
     _summary(res.metrics, ("stable", "hand_peak_force_N", "duration_s"))
@@ -97,10 +114,15 @@ def _replay(args: argparse.Namespace) -> int:
         raise LogError(f"only {n} finite samples of t and q; at least 10 needed", log.path, "q")
     robot = ym.load(log.base, log.params)
     q = log.configurations(robot.model, log["q"][:n])
-    limits = teach.Limits.of(robot.model, args.amax, args.vmax)
+    try:
+        limits = teach.Limits.of(robot.model, args.amax, args.vmax)
+    except OptionError as exc:  # above the model's: name the option
+        option = "--vmax" if str(exc).startswith("velocity") else "--amax"
+        raise OptionError(f"{option}: {exc}") from None
     try:
         res, _ = teach.repeat(log.t[:n], q, robot, args.plant, args.period, args.perturb, args.seed, limits,
-                              args.cutoff, args.knot_spacing, args.margin, progress=None)  # fmt: skip
+                              args.cutoff, args.knot_spacing, args.margin, memory_budget=_budget(args),
+                              progress=None)  # fmt: skip
     except LogError as exc:  # a recorded sample out of range: name the file
         if exc.path is not None:
             raise
@@ -112,6 +134,8 @@ def _replay(args: argparse.Namespace) -> int:
     _summary(res.metrics, ("stable", "replay_max_joint_error_rad", "replay_rms_joint_error_rad",
                            "replay_max_tool_error_m", "replay_rms_tool_error_m", "smoothing_max_deviation_m",
                            "path_max_error_m", "trajectory_duration_s"))  # fmt: skip
+    for k in ("velocity_ratio", "acceleration_ratio"):  # of the model's limits
+        print(f"  {'max ' + k:<28} {max(res.metrics[k]):.4g}")
     return 0 if res.metrics["stable"] else 1
 
 

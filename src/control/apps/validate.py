@@ -6,7 +6,8 @@ compares the numpy implementation of the thesis (forward kinematics, Jacobians, 
 Pinocchio on random states and prints one row per quantity with its maximum error and tolerance;
 for the youBot it also fits gravity on the basis of thesis eq. (65) and prints the coefficients
 beside thesis eq. (66) and the hardware values.  Exit status 0 when every check passes, 1 when
-one fails, 2 for a user error.
+one fails, 2 for a user error (one line: e.g. a continuous joint, which the thesis' formulas do
+not model — lock it with ``--lock`` —, or inverted joint limits).
 """
 
 from __future__ import annotations
@@ -18,15 +19,21 @@ from pathlib import Path
 import pinocchio as pin
 
 import youbot_model as ym
-from control.apps.parser import non_negative_int, positive_int
+from control.apps.parser import arg_type, non_negative_int
 from control.sim.logs import jsonable
 from youbot_model import validate as val
 from youbot_model.exceptions import OptionError
 
-__all__ = ["HELP", "NAME", "add_arguments", "run"]
+__all__ = ["HELP", "MAX_STATES", "NAME", "add_arguments", "check_table", "gravity_table", "run"]
 
 NAME = "validate"
 HELP = "thesis formulas (PoE, Lagrange) vs Pinocchio, per quantity"
+
+#: The most random states of ``--states``: the comparison's cost grows linearly with them, and a
+#: hundred thousand states already bound every error as tightly as more would (a larger number is a
+#: typo that would keep the tool busy for hours).
+MAX_STATES = 100_000
+_STATES = arg_type(int, lambda v: 0 < v <= MAX_STATES, f"an integer in 1..{MAX_STATES}")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -40,7 +47,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tool", help=f"tool frame (default {ym.TOOL_FRAME}; the model's last frame for "
                                   "--robot and --urdf)")
     p.add_argument("--lock", action="append", default=[], help="joint of --robot/--urdf to lock at zero")
-    p.add_argument("--states", type=positive_int, default=50, help="random states (default 50)")
+    p.add_argument("--states", type=_STATES, default=50,
+                   help=f"random states, at most {MAX_STATES} (default 50)")
     p.add_argument("--seed", type=non_negative_int, default=0)
     p.add_argument("--json", help="also write the results to this JSON file")
 

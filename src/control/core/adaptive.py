@@ -59,6 +59,7 @@ from control.core.controller import StepInfo, TorqueController
 from control.core.gains import SHAPINGS, GainDesign, adaptation_gains, design_gains, parameter_scales
 from control.core.residual import ResidualSubnet
 from youbot_model import dynamics
+from youbot_model.compare import check_same_robot
 from youbot_model.exceptions import OptionError, ShapeError, UnknownNameError
 from youbot_model.models import as_model
 from youbot_model.validation import is_real
@@ -179,6 +180,7 @@ class AdaptiveController(ResidualSubnet, TorqueController):
         if isinstance(init, pin.Model):
             if init.nv != model.nv or init.njoints != model.njoints:
                 raise ShapeError(f"init model: expected {model.nv} joints, got {init.nv}")
+            check_same_robot(model, init, "init", "the controller's model")  # inertias may differ
             return init, dynamics.parameter_vector(init)
         pi = np.asarray(init, dtype=np.float64)
         n = dynamics.n_parameters(model)
@@ -346,6 +348,7 @@ class AdaptiveController(ResidualSubnet, TorqueController):
         if (kernel := self._kernel) is not None:  # it checks the values: only convert what is not an array
             if not self.is_loop_call(q, dq, q_d, dq_d, ddq_d, dt):
                 q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)
+                dt = float(dt)  # a real number in PERIOD_RANGE (checked by _inputs): the kernel's type
             return self._torque_compiled(kernel, q, dq, q_d, dq_d, ddq_d, dt)
         q, dq, q_d, dq_d, ddq_d = self._inputs(q, dq, q_d, dq_d, ddq_d, dt)
         lam = self._lam

@@ -24,6 +24,7 @@ of the logger ``"youbot.saturation"`` (:mod:`control.core.saturation`).
 from __future__ import annotations
 
 import math
+import numbers
 import operator
 from typing import NamedTuple
 
@@ -202,10 +203,16 @@ class TorqueController:
 
 
 def check_period(dt: object) -> float:
-    """``dt`` as a float in :data:`PERIOD_RANGE` [s], or :class:`OptionError`."""
+    """``dt`` as a float in :data:`PERIOD_RANGE` [s], or :class:`OptionError`.
+
+    ``dt`` must be a real number (``int``, ``float``, a numpy integer or float, a 0-d array of
+    one; not a bool, a string such as ``"0.001"`` or a complex number)."""
+    array0 = isinstance(dt, np.ndarray) and dt.shape == () and dt.dtype.kind in "iuf"
+    if not (isinstance(dt, numbers.Real) or array0) or isinstance(dt, (bool, np.bool_)):
+        raise OptionError(f"dt: expected a control period in seconds (a real number), got {dt!r}")
     try:
         T = float(dt)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise OptionError(f"dt: expected a control period in seconds, got {dt!r}") from None
     lo, hi = PERIOD_RANGE
     if not (math.isfinite(T) and lo <= T <= hi):

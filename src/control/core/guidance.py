@@ -29,10 +29,12 @@ the chain reaches, or an error the step cannot remove for ``reach_persist`` upda
 :mod:`control.core.reachability`); ``on_unreachable="warn"`` also issues an
 :class:`UnreachableWarning`, ``"raise"`` raises :class:`UnreachableError`.
 
-Inputs are checked at every update (shapes, finite values; :class:`ShapeError` and
-:class:`NonFiniteError` name the argument); ``sample.R`` is *assumed* orthonormal, not
-checked (a 3 × 3 product per update would be wasted on the trajectory generators' exact
-rotations).
+Inputs are checked at every update, in Python for both the Python code and the kernel
+(:func:`sample_fields`; :class:`ShapeError`, :class:`NonFiniteError` and :class:`OptionError`
+name the argument): finite values, ``sample.R`` a rotation (orthonormal within 1e-6, det > 0),
+the sample's vectors within :data:`SAMPLE_BOUNDS` (|p| ≤ 1e4 m, |v| ≤ 1e5 m/s, |ω| ≤ 1e5 rad/s,
+|a| ≤ 1e7 m/s², |ω̇| ≤ 1e7 rad/s²).  The joint targets returned are always finite: an update
+whose arithmetic overflows (e.g. an absurd ``dq``) raises :class:`NonFiniteError` instead.
 
 The compiled kernel (:mod:`control.core.fastpath`) runs :meth:`~JacobianGuidance.update` in
 the configurations it implements (``"log"``, every model joint solved), the same arithmetic.
@@ -96,6 +98,7 @@ from control.core.orientation import (
 )
 from control.core.reachability import Reachability
 from control.core.task_space import (
+    SAMPLE_BOUNDS,
     SAMPLE_FIELDS,
     TaskWeights,
     express_in_base,
@@ -116,6 +119,7 @@ __all__ = [
     "ORIENTATIONS",
     "ORIENTATION_TOL",
     "PLANAR_BASE",
+    "SAMPLE_BOUNDS",
     "SAMPLE_FIELDS",
     "SAMPLE_RATES",
     "UNREACHABLE_MODES",
@@ -416,7 +420,8 @@ class JacobianGuidance:
 
         Raises:
             ShapeError, NonFiniteError: malformed q, dq, sample or base velocity (the message
-                names the argument).
+                names the argument); NonFiniteError also for joint targets that overflow.
+            OptionError: ``sample.R`` not a rotation, a sample vector beyond :data:`SAMPLE_BOUNDS`.
             UnreachableError: out of reach with ``on_unreachable="raise"``.
         """
         q, dq = self._check_q(q, "q", "rad", self._q_shape), self._check_q(dq, "dq", "rad/s")
@@ -438,7 +443,7 @@ class JacobianGuidance:
         Jf = pin.getFrameJacobian(m, d, fid, _LWA)
         e_R, flags = self._orient(R_d, M.rotation)
         pl = p_d.tolist()
-        Bt = self._rhs(pl, v_d, w_d, a_d, dw_d, M.translation, e_R, sample)
+        Bt = self._rhs(pl, v_d, w_d, a_d, dw_d, M.translation, e_R)
         J = Jf if self._all_columns else Jf[:, self._sl]
         if self._base_idx is not None and self.sample_rates == "world":
             self._cancel_base(Jf, Bt, base_acceleration)
@@ -451,8 +456,7 @@ class JacobianGuidance:
         e_x = np.empty(6)
         fl = kernel.update(q, dq, p_d, R_d, v_d, w_d, a_d, dw_d, X, e_x, self._info)
         if fl & fastpath.G_NONFINITE:
-            sample_fields(sample, full=True)  # raises, naming the field
-            raise NonFiniteError("sample: overflow in the task error or rates")
+            raise NonFiniteError(f"the joint targets overflow at q = {q}, dq = {dq} (finite sample)")
         if fl & fastpath.G_REDIRECT:
             return None
         info = self._info.tolist()
@@ -499,8 +503,8 @@ class JacobianGuidance:
                               info[fp.INFO_SIGMA], info[fp.INFO_DAMPING], STATUS_FLAGS[status], limited,
                               info[fp.INFO_RESIDUAL])  # fmt: skip
 
-    def _rhs(self, pl, v_d, w_d, a_d, dw_d, p, e_R, sample) -> np.ndarray:
-        """Rows ``[x_d − x; ẋ_d; ẍ_d − J̇q̇]`` (3, 6); checks that the sample was finite.
+    def _rhs(self, pl, v_d, w_d, a_d, dw_d, p, e_R) -> np.ndarray:
+        """Rows ``[x_d − x; ẋ_d; ẍ_d − J̇q̇]`` (3, 6); checks that they are finite.
 
         ``pl``: ``p_d`` as a list (the per-joint arithmetic is done on Python floats: cheaper
         than a dozen small numpy calls)."""
@@ -511,8 +515,7 @@ class JacobianGuidance:
         rows += v_d.tolist() + w_d.tolist()
         rows += [a[0] - j[0], a[1] - j[1], a[2] - j[2], dw[0] - j[3], dw[1] - j[4], dw[2] - j[5]]
         if not _isfinite(sum(rows)):
-            sample_fields(sample, full=True)  # raises, naming the field
-            raise NonFiniteError(f"sample: overflow in the task error or rates {rows}")
+            raise NonFiniteError(f"the task rows overflow for a finite sample (q or dq beyond range): {rows}")
         return np.fromiter(rows, np.float64, 18).reshape(3, 6)
 
     def _finish(self, q, J, Bt, pl, flags) -> GuidanceResult:
@@ -532,6 +535,8 @@ class JacobianGuidance:
                 flags |= _JOINT_LIMIT
         e_q, dq_d, ddq_d = X[:, 0], X[:, 1], X[:, 2]
         residual = self._reach.residual(J, B[:, 0], e_q)
+        if not _isfinite(sum(X.ravel().tolist()) + residual):  # as the kernel: no non-finite target
+            raise NonFiniteError(f"the joint targets overflow at q = {q} (task rows {Bt.tolist()})")
         unreachable = self._reach.decide(residual, pl)
         if unreachable:
             flags |= _UNREACHABLE

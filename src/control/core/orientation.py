@@ -38,9 +38,9 @@ import numpy as np
 import pinocchio as pin
 
 from control.core.guidance_results import STATUS_FLAGS, GuidanceStatus
+from control.core.trajectories.checks import as_rotation
 from youbot_model.exceptions import UnknownNameError
 from youbot_model.screws import exp_coords_eq9
-from youbot_model.validation import as_matrix
 
 __all__ = ["ORIENTATIONS", "ORIENTATION_ERRORS", "ORIENTATION_TOL", "orientation_error", "zyz_angles"]
 
@@ -79,13 +79,14 @@ def zyz_angles(R: object) -> tuple[float, float, float, bool]:
     eq. (71) to ``[−tol, tol]``, ``tol = √(π² − β²)``.
 
     Args:
-        R: 3x3 rotation matrix.
+        R: 3x3 rotation matrix (checked by
+            :func:`~control.core.trajectories.checks.as_rotation`: OptionError otherwise).
 
     Returns:
         ``(α, β, γ, singular)`` [rad]; ``singular`` is True at gimbal lock
         (``sin β < ORIENTATION_TOL``) or when the saturation changed α or γ.
     """
-    return _zyz(as_matrix(R, (3, 3), "R", "1"))
+    return _zyz(as_rotation(R, "R"))
 
 
 def _zyz(R: np.ndarray) -> tuple[float, float, float, bool]:
@@ -133,8 +134,13 @@ def orientation_error(R_d: object, R: object, method: str = "log") -> tuple[np.n
 
     Returns:
         ``(e_R, flags)``: a finite 3-vector and the ``ORIENTATION_*`` flags raised.
+
+    Raises:
+        ShapeError, NonFiniteError: not a finite 3x3 matrix.
+        OptionError: not a rotation (:func:`~control.core.trajectories.checks.as_rotation`:
+            orthonormal within 1e-6, det > 0).
     """
     if method not in ORIENTATION_ERRORS:
         raise UnknownNameError("orientation", method, ORIENTATIONS)
-    e, f = ORIENTATION_ERRORS[method](as_matrix(R_d, (3, 3), "R_d", "1"), as_matrix(R, (3, 3), "R", "1"))
+    e, f = ORIENTATION_ERRORS[method](as_rotation(R_d, "R_d"), as_rotation(R, "R"))
     return e, STATUS_FLAGS[f]

@@ -34,9 +34,12 @@ Each call, in this order:
    ``limit`` fault of :mod:`control.experiments.faults`; the governor: :mod:`control.core.governor`;
    a continuous joint is never governed).  ``reference_clamp``: one event per call in which a
    joint is governed, the first joint named.
-4. **The inner controller.** A non-finite torque from it (``non_finite_torque``), or an exception
-   it raises (``controller_error``: a :class:`~youbot_model.exceptions.YoubotError`, ``ArithmeticError``,
-   ``LinAlgError`` or a torque that is not numbers): as a bad sample.
+4. **The inner controller.** A torque from it that is not a finite (nv,) vector
+   (``non_finite_torque``), or any ``Exception`` it raises (``controller_error``, the exception's
+   type and message in the detail: a :class:`~youbot_model.exceptions.YoubotError`, the
+   ``RuntimeError`` of a C++ binding, a ``KeyError``, ``MemoryError``, ``OSError``, a torque that
+   is not numbers, ...): as a bad sample.  ``KeyboardInterrupt`` and ``SystemExit`` (not
+   exceptions of the ``Exception`` class: a request to stop) pass through unchanged.
 5. **The torque.** A demand beyond the effort limits is clipped (``torque_clamp``: counted when
    the returned torque exceeds the limits and when the inner controller had to saturate its own
    demand, read from its ``info.saturated``); then, with ``torque_rate_limit`` [N·m/s], each joint
@@ -53,19 +56,22 @@ gap).  One isolated bad sample therefore holds for ``recovery_samples`` periods.
 good sample there is no configuration to hold: a bad first sample raises ``SafetyError`` whatever
 the policy.
 
-Events are :class:`SafetyEvent` tuples (time [s], kind, joint index or None, value, detail) in
-:attr:`SafeController.events` (the first ``max_events``; the counters :attr:`SafeController.counts`
-are always complete), and records of the logger ``"youbot.safety"`` (WARNING for faults, INFO for
-clamps, rate limits and resumption; a ``NullHandler`` is attached: configure logging to see them).
+Whatever the inner controller does, a call returns a finite torque within the effort limits, a
+new array each call (the caller may scale it in place), or raises ``SafetyError``.
+
+Events (:mod:`control.core.safety_events`) are :class:`SafetyEvent` tuples (time [s], kind, joint
+index or None, value, detail) in :attr:`SafeController.events` (the first ``max_events``; the
+counters :attr:`SafeController.counts` are always complete), and records of the logger
+``"youbot.safety"`` (WARNING for faults, INFO for clamps, rate limits and resumption; a
+``NullHandler`` is attached: configure logging to see them).
 The time is the ``t=`` argument, or the controller's own clock: 0 at the first call, then the sum
 of the ``dt`` passed (what :func:`control.sim.simulation.simulate` uses as its time).
 """
 
 from __future__ import annotations
 
-import logging
 import math
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -73,48 +79,25 @@ import pinocchio as pin
 from control.core.adaptive import SUBNET_TORQUES
 from control.core.controller import PERIOD_RANGE, StepInfo, check_period
 from control.core.governor import govern
+from control.core.safety_events import KINDS, MISSED_POLICIES, POLICIES, EventLog, SafetyEvent
+from youbot_model.compare import check_same_robot
 from youbot_model.configuration import JointCoordinates
 from youbot_model.description import check_model_inertias
-from youbot_model.exceptions import OptionError, SafetyError, ShapeError, UnknownNameError, YoubotError
+from youbot_model.exceptions import OptionError, SafetyError, ShapeError, UnknownNameError
 from youbot_model.models import as_model
 from youbot_model.validation import as_float_vector, is_integer, is_real
 
 __all__ = ["KINDS", "MISSED_POLICIES", "POLICIES", "SafeController", "SafetyEvent"]
 
-logger = logging.getLogger("youbot.safety")
-logger.addHandler(logging.NullHandler())
-
-#: What a bad sample, a bad reference or a bad demand does.
-POLICIES = ("hold", "raise")
-#: What a missed cycle does.
-MISSED_POLICIES = ("clamp", "hold", "raise")
-#: Event kinds, in the order of the checks (``hold``/``resume``: the safe state's transitions).
-KINDS = ("missed_cycle", "non_finite_sample", "position_range", "velocity_range", "guidance_error",
-         "non_finite_reference", "reference_clamp", "controller_error", "non_finite_torque", "torque_clamp",
-         "rate_limit", "hold", "resume")  # fmt: skip
-#: Kinds that put the controller into the safe state (or raise).
-BAD = ("non_finite_sample", "position_range", "velocity_range", "guidance_error", "non_finite_reference",
-       "controller_error", "non_finite_torque")  # fmt: skip
-_INFO = ("reference_clamp", "torque_clamp", "rate_limit", "resume")
 _isfinite = math.isfinite
 
 
-class SafetyEvent(NamedTuple):
-    """One event of :class:`SafeController`.
-
-    Attributes:
-        t: time of the call [s].
-        kind: one of :data:`KINDS`.
-        joint: index of the (first) joint concerned, or None.
-        value: the offending number (a joint value [rad, rad/s, N·m], dt [s], a demand ratio).
-        detail: what was expected.
-    """
-
-    t: float
-    kind: str
-    joint: int | None
-    value: float
-    detail: str
+def _describe(exc: BaseException) -> str:
+    """``"Type: message"`` of an exception, even one whose ``str`` fails."""
+    try:
+        return f"{type(exc).__name__}: {exc}"
+    except Exception:  # a broken __str__ must not escape the safety layer
+        return f"{type(exc).__name__}: (its message cannot be formatted)"
 
 
 def _limits(x: object, n: int, name: str, unit: str) -> np.ndarray:
@@ -164,6 +147,9 @@ class SafeController:
     Raises:
         UnknownNameError: an unknown policy.  OptionError: a value out of range (it is named).
         ShapeError: a per-joint vector of the wrong length, a model of other joints.
+        RobotMismatchError: ``model`` describes another robot than ``controller.model`` (other
+            joint names, types or kinematics: :mod:`youbot_model.compare`; its inertial
+            parameters may differ).
     """
 
     def __init__(self, controller: Any, model: pin.Model, policy: str = "hold", on_missed: str = "clamp",
@@ -180,6 +166,9 @@ class SafeController:
         n = model.nv
         if getattr(controller, "nv", n) != n:
             raise ShapeError(f"model: {n} joints, the controller drives {controller.nv}")
+        inner = getattr(controller, "model", None)  # the robot the controller drives, when it says
+        if isinstance(inner, pin.Model) or isinstance(getattr(inner, "model", None), pin.Model):
+            check_same_robot(inner, model, "model", f"the model of the {type(controller).__name__}")
         if policy not in POLICIES:
             raise UnknownNameError("policy", policy, POLICIES)
         if on_missed not in MISSED_POLICIES:
@@ -246,8 +235,9 @@ class SafeController:
         """Forget the state, the events and the counters (and reset the inner controller)."""
         if inner and callable(getattr(self.controller, "reset", None)):
             self.controller.reset()
-        self.events: list[SafetyEvent] = []
-        self.counts: dict[str, int] = dict.fromkeys(KINDS, 0)
+        self._log = EventLog(self.max_events)  # the events and counters (control.core.safety_events)
+        self.events: list[SafetyEvent] = self._log.events
+        self.counts: dict[str, int] = self._log.counts
         self.holding = False
         self._q_good: np.ndarray | None = None
         self._good_run = 0
@@ -264,14 +254,7 @@ class SafeController:
         self.reference: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def _event(self, t: float, kind: str, joint: int | None, value: float, detail: str) -> SafetyEvent:
-        ev = SafetyEvent(t, kind, joint, float(value), detail)
-        self.counts[kind] += 1
-        if len(self.events) < self.max_events:
-            self.events.append(ev)
-        level = logging.INFO if kind in _INFO else logging.WARNING
-        if logger.isEnabledFor(level):
-            logger.log(level, "t=%.6f s %s joint=%s value=%.6g: %s", t, kind, joint, ev.value, detail)
-        return ev
+        return self._log.record(t, kind, joint, value, detail)
 
     # ------------------------------------------------------------------ checks
     def _angles(self, q: np.ndarray) -> np.ndarray:
@@ -437,21 +420,28 @@ class SafeController:
 
     def _inner(self, t, q, dq, q_d, dq_d, ddq_d, dt):
         """(torque, None) from the inner controller, or (None, the event of what went wrong)."""
-        ctrl = self.controller
         try:
-            tau = ctrl.torque(q, dq, q_d, dq_d, ddq_d, dt)
-            tau = np.asarray(tau, dtype=np.float64)
-        except (YoubotError, ArithmeticError, np.linalg.LinAlgError, TypeError, ValueError) as exc:
-            return None, self._bad(self._event(t, "controller_error", None, math.nan,
-                                               f"{type(exc).__name__}: {exc}"))  # fmt: skip
+            tau, info = self._inner_call(t, q, dq, q_d, dq_d, ddq_d, dt)
+        except Exception as exc:  # whatever it raises (KeyboardInterrupt, SystemExit pass): hold
+            return None, self._bad(self._event(t, "controller_error", None, math.nan, _describe(exc)))
+        if isinstance(tau, SafetyEvent):
+            return None, self._bad(tau)
+        self._info = info
+        return tau, None
+
+    def _inner_call(self, t, q, dq, q_d, dq_d, ddq_d, dt) -> tuple[np.ndarray | SafetyEvent, Any]:
+        """(the inner torque, its info), or (the ``non_finite_torque`` event, None); raises what the
+        inner controller raises (its call, its result's conversion, its ``info``)."""
+        ctrl = self.controller
+        tau = np.array(ctrl.torque(q, dq, q_d, dq_d, ddq_d, dt), dtype=np.float64)  # our own copy
         vals = tau.tolist()
         if tau.shape != (self.nv,) or not all(map(_isfinite, vals)):
             j = next((i for i, v in enumerate(vals) if not _isfinite(v)), None) if tau.ndim == 1 else None
             value = vals[j] if j is not None else math.nan
-            return None, self._bad(self._event(t, "non_finite_torque", j, value, f"expected a finite "
-                                               f"({self.nv},) torque [N·m] from {type(ctrl).__name__}, "
-                                               f"got {np.array2string(tau)}"))  # fmt: skip
-        info = getattr(ctrl, "info", None)
+            ev = self._event(t, "non_finite_torque", j, value, f"expected a finite ({self.nv},) torque [N·m] "
+                             f"from {type(ctrl).__name__}, got {np.array2string(tau)}")  # fmt: skip
+            return ev, None
+        info: Any = getattr(ctrl, "info", None)  # a property of the inner controller: it may raise
         sat = getattr(info, "saturated", None)
         over = any(abs(v) > lim for v, lim in zip(vals, self._lim, strict=True))
         if sat is not None and bool(np.any(sat)) and not over:
@@ -460,8 +450,7 @@ class SafeController:
             j = int(np.argmax(ratio))
             self._event(t, "torque_clamp", j, float(ratio[j]), f"the demand exceeded the effort limit of "
                         f"joint {j}, {self._lim[j]:g} N·m ({type(ctrl).__name__} saturated it)")  # fmt: skip
-        self._info = info
-        return tau, None
+        return tau, info
 
     def _bad(self, ev: SafetyEvent) -> SafetyEvent:
         if self.policy == "raise":
@@ -512,7 +501,7 @@ class SafeController:
         if self._info is not None and self._info.tau is not tau:
             self._info = self._info._replace(tau=tau)
         self._tau_prev = tau
-        return tau
+        return tau.copy()  # the caller's own: scaling it in place changes neither the rate limit nor info
 
     # ------------------------------------------------------------------ Cartesian loops
     def guided_targets(self, guidance: Any, q, dq, sample) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
@@ -523,9 +512,10 @@ class SafeController:
         or an out-of-range encoder reading would make it raise (or solve for a pose the arm is
         not in).  So a sample that :meth:`torque` will refuse is not given to the guidance: the
         targets are then the last good configuration at rest, and the next :meth:`torque` call
-        (same q, dq) counts the event and acts per ``policy``.  A
-        :class:`~youbot_model.exceptions.YoubotError` of the guidance itself (e.g. a non-finite
-        Cartesian sample, ``on_unreachable="raise"``) is the event ``guidance_error``, handled
+        (same q, dq) counts the event and acts per ``policy``.  Any ``Exception`` of the guidance
+        itself (a :class:`~youbot_model.exceptions.YoubotError`, e.g. a non-finite Cartesian
+        sample or ``on_unreachable="raise"``; the ``RuntimeError`` of a binding, ...) is the event
+        ``guidance_error`` (its type and message in the detail), handled
         by that :meth:`torque` call as a bad reference (hold, or raise).  Before any good sample
         there is no configuration to return: the targets are then q itself (and :meth:`torque`
         raises :class:`~youbot_model.exceptions.SafetyError`).
@@ -545,11 +535,12 @@ class SafeController:
             return (qa.copy() if self._q_good is None else self._q_good.copy()), z, z.copy(), 0
         try:
             g = guidance.update(qa, dqa, sample)
-        except YoubotError as exc:
-            self._pending = f"{type(exc).__name__}: {exc}"  # the event is counted by torque(), at its time
+            q_d = qa + g.e_q if self._coords.euclidean else guidance.target_configuration(qa, g.e_q)
+            out = q_d, g.dq_d, g.ddq_d, int(g.status)
+        except Exception as exc:  # any error of the guidance (KeyboardInterrupt, SystemExit pass)
+            self._pending = _describe(exc)  # the event is counted by torque(), at its time
             return qa.copy(), z, z.copy(), 0
-        q_d = qa + g.e_q if self._coords.euclidean else guidance.target_configuration(qa, g.e_q)
-        return q_d, g.dq_d, g.ddq_d, int(g.status)
+        return out
 
     # ------------------------------------------------------------------ views
     @property
@@ -592,9 +583,4 @@ class SafeController:
         """JSON-ready counters: ``safety_watchdog`` (missed cycles), ``safety_<kind>`` for every
         kind of :data:`KINDS`, ``safety_events`` (all), ``safety_events_dropped`` (beyond
         ``max_events``, counted but not kept), ``safety_hold_time_s``, ``safety_holding``."""
-        total = sum(self.counts.values())
-        out: dict[str, Any] = {"safety_watchdog": self.counts["missed_cycle"]}
-        out.update({f"safety_{k}": v for k, v in self.counts.items()})
-        out.update(safety_events=total, safety_events_dropped=total - len(self.events),
-                   safety_hold_time_s=float(self.hold_time), safety_holding=self.holding)  # fmt: skip
-        return out
+        return self._log.metrics(self.hold_time, self.holding)

@@ -2,7 +2,8 @@
 
 :class:`TaskWeights` (the weighting of thesis eq. (72), generalised) and
 :func:`unrealisable_rotation_axis` (the rotation a 5-joint arm cannot make); the checks of a
-:class:`~control.core.trajectories.CartesianSample` (:func:`sample_fields`) and its
+:class:`~control.core.trajectories.CartesianSample` (:func:`sample_fields`, within
+:data:`SAMPLE_BOUNDS`, a rotation ``R``) and its
 re-expression in the base frame for a moving base (:func:`express_in_base`).  Re-exported by
 :mod:`control.core.guidance`.
 """
@@ -15,10 +16,12 @@ from typing import Any
 import numpy as np
 
 from control.core.trajectories import CartesianSample
+from control.core.trajectories.checks import as_rotation
 from youbot_model.exceptions import OptionError, ShapeError, UnknownNameError
 from youbot_model.validation import as_matrix, as_vector
 
 __all__ = [
+    "SAMPLE_BOUNDS",
     "SAMPLE_FIELDS",
     "TaskWeights",
     "express_in_base",
@@ -190,19 +193,47 @@ def vector3(x: object, name: str, unit: str) -> np.ndarray:
 SAMPLE_FIELDS = (("p", (3,), "m"), ("R", (3, 3), "1"), ("v", (3,), "m/s"), ("w", (3,), "rad/s"),
                   ("a", (3,), "m/s²"), ("dw", (3,), "rad/s²"))  # fmt: skip
 
+#: The largest Euclidean norm accepted for each vector field of a CartesianSample, in its unit
+#: (:data:`SAMPLE_FIELDS`): position 1e4 m (10 km from the origin of the reference frame),
+#: velocity 1e5 m/s, angular velocity 1e5 rad/s, acceleration 1e7 m/s², angular acceleration
+#: 1e7 rad/s².  Generous physical bounds (a robot arm's tool moves at a few m/s and rad/s and
+#: accelerates at some 10–100 m/s²): a larger value is a units mistake or corrupt data, and
+#: within them the guidance's task rows and joint targets are finite numbers.
+SAMPLE_BOUNDS = {"p": 1e4, "v": 1e5, "w": 1e5, "a": 1e7, "dw": 1e7}
+_BOUND2 = tuple(SAMPLE_BOUNDS[k] ** 2 for k in ("p", "v", "w", "a", "dw"))
+_ROTATION_EXACT = 1e-14  # max |RᵀR − I| that as_rotation keeps as given (no re-orthonormalisation)
 
-def sample_fields(s: object, finite: bool = False, full: bool = False) -> tuple[np.ndarray, ...]:
+
+def _norm2(x: list[float]) -> float:
+    return x[0] * x[0] + x[1] * x[1] + x[2] * x[2]
+
+
+def _exact_rotation(R: np.ndarray) -> bool:
+    """Whether R is a rotation to rounding (max |RᵀR − I| ≤ 1e-14, det R > 0), on Python floats."""
+    a, b, c, d, e, f, g, h, i = R.ravel().tolist()
+    t = _ROTATION_EXACT
+    return (abs(a * a + d * d + g * g - 1.0) <= t and abs(b * b + e * e + h * h - 1.0) <= t
+            and abs(c * c + f * f + i * i - 1.0) <= t and abs(a * b + d * e + g * h) <= t
+            and abs(a * c + d * f + g * i) <= t and abs(b * c + e * f + h * i) <= t
+            and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0.0)  # fmt: skip
+
+
+def sample_fields(s: object, finite: bool = True, full: bool = False) -> tuple[np.ndarray, ...]:
     """The six fields ``(p, R, v, w, a, dw)`` of a
     :class:`~control.core.trajectories.CartesianSample` [m, 1, m/s, rad/s, m/s², rad/s²] as
-    float64 arrays, their shapes checked.
+    float64 arrays, their shapes, values and ranges checked (the one check of a sample, in
+    Python, of both the guidance's Python code and its compiled kernel).
 
-    ``R`` is always checked finite, the others only with ``finite`` (the guidance checks them
-    later, in one sum over its task error); ``full``: the slow path that converts every field
-    and names the bad one (call it to report a non-finite sample).  A sample of float64 arrays
-    of the right shapes is returned as it is (no copies).
+    ``R`` must be a rotation (:func:`~control.core.trajectories.checks.as_rotation`: orthonormal
+    within ``ROTATION_TOL`` = 1e-6, det R > 0; one orthonormal to rounding is used as given,
+    another is re-orthonormalised); every vector finite with its norm within
+    :data:`SAMPLE_BOUNDS`.  ``finite`` is kept for compatibility (always checked); ``full``:
+    the slow path that converts every field and names the bad one.  A sample of float64 arrays
+    of the right shapes and values is returned as it is (no copies).
 
     Raises:
         ShapeError, NonFiniteError: the message names the field (``sample.v``, ...).
+        OptionError: ``R`` is not a rotation, or a vector beyond its bound (named, with its unit).
     """
     try:
         fields: tuple[Any, ...] = tuple(s)  # type: ignore[arg-type]
@@ -216,14 +247,21 @@ def sample_fields(s: object, finite: bool = False, full: bool = False) -> tuple[
               and p.shape == v.shape == w.shape == a.shape == dw.shape == (3,) and R.shape == (3, 3)
               and p.dtype is _F64 and R.dtype is _F64 and v.dtype is _F64 and w.dtype is _F64
               and a.dtype is _F64 and dw.dtype is _F64)  # fmt: skip
-        if ok:
-            total = sum(R.ravel().tolist())
-            if finite:
-                total += sum(p.tolist()) + sum(v.tolist()) + sum(w.tolist())
-                total += sum(a.tolist()) + sum(dw.tolist())
-            if math.isfinite(total):
+        if ok:  # (a NaN fails every comparison: it takes the slow path, which names it)
+            bp, bv, bw, ba, bdw = _BOUND2
+            if (_norm2(p.tolist()) <= bp and _norm2(v.tolist()) <= bv and _norm2(w.tolist()) <= bw
+                    and _norm2(a.tolist()) <= ba and _norm2(dw.tolist()) <= bdw
+                    and _exact_rotation(R)):  # fmt: skip
                 return fields
-    return tuple(
-        as_matrix(f, shape, f"sample.{nm}", u) if len(shape) == 2 else as_vector(f, 3, f"sample.{nm}", u)
-        for f, (nm, shape, u) in zip(fields, SAMPLE_FIELDS, strict=True)
-    )
+    out = []
+    for f, (nm, shape, u) in zip(fields, SAMPLE_FIELDS, strict=True):
+        if len(shape) == 2:
+            out.append(as_rotation(f, f"sample.{nm}"))
+            continue
+        x = as_vector(f, 3, f"sample.{nm}", u)
+        bound = SAMPLE_BOUNDS[nm]
+        if not _norm2(x.tolist()) <= bound * bound:
+            raise OptionError(f"sample.{nm}: expected a norm of at most {bound:g} [{u}] (SAMPLE_BOUNDS), "
+                              f"got {np.array2string(x)}")  # fmt: skip
+        out.append(x)
+    return tuple(out)

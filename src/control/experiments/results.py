@@ -18,20 +18,23 @@ import pinocchio as pin
 
 from control.sim.logs import jsonable
 from control.sim.simulation import SimResult
+from youbot_model.files import atomic_path, atomic_write_text
 
 __all__ = ["save", "write_run"]
 
 
 def write_run(out: str | Path, log: dict[str, Any], metrics: dict[str, Any]) -> None:
     """Write ``out/log.npz`` (``log``, compressed) and ``out/result.json`` (``metrics``),
-    creating the directory ``out``.
+    creating the directory ``out``; each file is written atomically
+    (:mod:`youbot_model.files`: the previous file or the new one, never a truncated one).
 
     Raises:
         OSError: ``out`` cannot be created or written."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(out / "log.npz", **log)
-    (out / "result.json").write_text(json.dumps(jsonable(metrics), indent=1) + "\n")
+    with atomic_path(out / "log.npz") as tmp:
+        np.savez_compressed(tmp, **log)
+    atomic_write_text(out / "result.json", json.dumps(jsonable(metrics), indent=1) + "\n")
 
 
 def save(result: SimResult, out: str | Path, robot: pin.RobotWrapper) -> None:

@@ -42,8 +42,6 @@ from __future__ import annotations
 
 import json
 import math
-import zipfile
-import zlib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -114,6 +112,8 @@ _PER_SAMPLE: dict[str, tuple[object, ...]] = {
     "position_error": (3,), "orientation_error": (3,), "base_pose": (3,), "status": (),
 }  # fmt: skip
 _BASE_BY_NV = {5: "fixed", 6: "yaw", 8: "planar"}
+#: Fields that must hold real numbers (besides ``tau_<subnet>``): text or complex numbers refused.
+_NUMERIC = frozenset(("t", "t_w", "weights", "effort_limit", "p", "R", "p_d", "R_d", *_PER_SAMPLE))
 
 
 class Log:
@@ -212,6 +212,15 @@ class Log:
         bad = np.flatnonzero(~ok)
         return int(bad[0]) if bad.size else self.n
 
+    def check_finite(self, *fields: str, purpose: str = "") -> None:
+        """Raise :class:`LogError` naming the first sample (index and time [s]) whose ``t`` or
+        ``fields`` hold a NaN or an infinity, instead of stopping there without a word."""
+        k = self.finite_samples(*fields)
+        if k < self.n:
+            bad = next((f for f in fields if not np.isfinite(self[f][k]).all()), "t")
+            need = f"; {purpose}" if purpose else ""
+            self._fail(bad, f"non-finite value at sample {k} of {self.n} (t = {float(self.t[k])!r} s){need}")
+
     # ---------------------------------------------------------------- model
     def robot(self) -> pin.RobotWrapper:
         """The model of this log with its visual geometry (cached): the robot given to
@@ -291,6 +300,11 @@ class Log:
         raise LogError(problem, self.path if self.path is not None else None, field)
 
     def _check_rows(self) -> None:
+        for name, values in self.arrays.items():
+            if (name in _NUMERIC or name.startswith("tau_")) and values.dtype.kind not in "iuf":
+                kind = {"U": "text", "S": "bytes", "c": "complex numbers", "b": "booleans"}.get(
+                    values.dtype.kind, "not numbers")  # fmt: skip
+                self._fail(name, f"expected real numbers, got an array of dtype {values.dtype.str} ({kind})")
         n = self.arrays["t"].shape[0]
         for name, tail in _PER_SAMPLE.items():
             a = self.arrays.get(name)
@@ -309,9 +323,14 @@ class Log:
             if w.size and (tw is None or w.ndim != 2 or w.shape[0] != tw.shape[0]):
                 self._fail("weights", f"expected one row per entry of 't_w', got shape {w.shape} and "
                                       f"t_w {None if tw is None else tw.shape}")  # fmt: skip
-        if "effort_limit" in self.arrays and self.arrays["effort_limit"].shape != (self.nv,):
-            got = self.arrays["effort_limit"].shape
-            self._fail("effort_limit", f"expected shape ({self.nv},), got {got}")
+        if "effort_limit" in self.arrays:
+            limit = self.arrays["effort_limit"]
+            if limit.shape != (self.nv,):
+                self._fail("effort_limit", f"expected shape ({self.nv},), got {limit.shape}")
+            bad = np.flatnonzero(~(limit > 0))  # NaN too; inf: no limit
+            if bad.size:
+                self._fail("effort_limit", f"expected torque limits > 0 [N*m] (inf: none), got "
+                                           f"{float(limit[bad[0]])!r} for joint {int(bad[0])}")  # fmt: skip
 
     def _joint_names(self) -> tuple[str, ...]:
         stored = self.arrays.get("joint_names")
@@ -339,6 +358,8 @@ class Log:
     def _meta(self, key: str) -> str | None:
         v = self.arrays.get(key)
         if v is not None:
+            if np.asarray(v).size != 1:
+                self._fail(key, f"expected one name, got an array of shape {np.shape(v)}")
             return str(np.asarray(v).item())
         v = self.metrics.get(key)
         return None if v is None else str(v)
@@ -545,26 +566,15 @@ def _read(path: Path, options: dict[str, Any]) -> Log:
         path = path / "log.npz"
     if not path.is_file():
         raise LogError("no such log file", path)
-    arrays: dict[str, np.ndarray] = {}
-    try:
-        with np.load(path, allow_pickle=False) as npz:
-            for name in npz.files:
-                try:
-                    arrays[name] = npz[name]
-                except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError) as exc:
-                    raise LogError(f"unreadable ({type(exc).__name__}: {exc}) — truncated or corrupt file",
-                                   path, name) from exc  # fmt: skip
-    except LogError:
-        raise
-    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError) as exc:
-        raise LogError(f"not a readable .npz archive ({type(exc).__name__}: {exc}) — truncated or not a log",
-                       path) from exc  # fmt: skip
+    from youbot_model.identify.files import read_npz
+
+    arrays = read_npz(path)
     metrics: dict[str, Any] = {}
     result = path.parent / "result.json"
     if result.is_file():
         try:
             metrics = json.loads(result.read_text())
-        except (OSError, ValueError):
+        except (OSError, ValueError, RecursionError):
             metrics = {}
     metrics = metrics if isinstance(metrics, dict) else {}
     if not any(k in arrays for k in _SIMULATED):

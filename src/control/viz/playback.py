@@ -60,6 +60,7 @@ with warnings.catch_warnings():  # meshcat 0.3.2 imports pyzmq's deprecated zmq.
 
 from control.sim.logs import Log, load_log
 from youbot_model.exceptions import OptionError, PortInUseError, YoubotError
+from youbot_model.files import atomic_write_text
 
 __all__ = [
     "ACTUAL_COLOR",
@@ -365,8 +366,7 @@ def write_html(log: object, path: str | Path, **options: Any) -> PlaybackInfo:
     """
     html, info = static_html(log, **options)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(html, encoding="utf-8")
+    atomic_write_text(path, html)
     return info
 
 
@@ -375,6 +375,9 @@ def write_html(log: object, path: str | Path, **options: Any) -> PlaybackInfo:
 
 class MeshcatServer:
     """A meshcat server in a child process (:mod:`control.viz.server`), bound to ``host``.
+
+    The child dies with this process however it ends (SIGKILL, SIGHUP of a closed terminal): it
+    is given this process' pid and asks the kernel for SIGTERM on its death.
 
     Args:
         host: address to listen on (default loopback only).
@@ -400,7 +403,8 @@ class MeshcatServer:
         src = str(Path(__file__).resolve().parents[2])
         env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
         self._stderr = tempfile.TemporaryFile()
-        cmd = [sys.executable, "-u", "-m", "control.viz.server", self.host, str(self.port or 0)]
+        cmd = [sys.executable, "-u", "-m", "control.viz.server", self.host, str(self.port or 0),
+               str(os.getpid())]  # the server dies with this process
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=self._stderr,
                                      stdin=subprocess.DEVNULL, env=env, start_new_session=True)  # fmt: skip
         lines = self._read_lines(2, timeout)

@@ -42,7 +42,7 @@ import numpy as np
 
 from control.sim.logs import Log, load_log
 from youbot_model import dynamics
-from youbot_model.exceptions import OptionError, UnknownNameError
+from youbot_model.exceptions import LogError, OptionError, UnknownNameError
 
 if TYPE_CHECKING:  # matplotlib is imported when a figure is made (``youbot`` starts faster)
     from matplotlib.figure import Figure
@@ -76,7 +76,8 @@ def plot_log(log_or_path: object, out_dir: str | Path, formats: Sequence[str] = 
         The files written, in :data:`FIGURES` order (each figure in each format).
 
     Raises:
-        LogError: the log lacks ``t`` and ``q`` (the minimum) or is malformed.
+        LogError: the log lacks ``t`` and ``q`` (the minimum) or is malformed, its first joint
+            positions are not finite, or it has the fields of none of ``figures``.
         OptionError: an unknown format.
         UnknownNameError: an unknown figure.
     """
@@ -92,7 +93,10 @@ def plot_log(log_or_path: object, out_dir: str | Path, formats: Sequence[str] = 
     log = load_log(log_or_path)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    m = max(log.finite_samples("q"), 1)
+    m = log.finite_samples("q")
+    if m == 0:
+        raise LogError(f"no figure to draw: the first sample (t = {float(log.t[0])!r} s) already holds a "
+                       "non-finite time or joint position", log.path, "q")  # fmt: skip
     written: list[Path] = []
     for name in FIGURES:
         if name not in figures:
@@ -105,6 +109,9 @@ def plot_log(log_or_path: object, out_dir: str | Path, formats: Sequence[str] = 
             path = out / f"{name}.{fmt}"
             fig.savefig(path, dpi=DPI)
             written.append(path)
+    if not written:
+        raise LogError(f"no figure to draw: this {log.kind} log lacks the fields of {', '.join(figures)} "
+                       f"(it holds: {', '.join(sorted(log.arrays))})", log.path)  # fmt: skip
     return written
 
 
@@ -171,8 +178,9 @@ def _colors(n: int) -> list:
     return [cmap(i % 10) for i in range(n)]
 
 
-def _has_paths(log: Log) -> bool:
-    return "tool_pos" in log and "tool_pos_d" in log
+def _has_paths(log: Log, m: int) -> bool:
+    """The log has both tool paths, each with a finite point among its first ``m`` samples."""
+    return all(k in log and np.isfinite(log[k][:m]).all(axis=1).any() for k in ("tool_pos", "tool_pos_d"))
 
 
 # ------------------------------------------------------------------------- panels
@@ -335,7 +343,7 @@ def _scaled_error(w: np.ndarray, lay: _WeightLayout) -> np.ndarray:
 
 
 def _tool_path_3d(log: Log, m: int) -> Figure | None:
-    if not _has_paths(log):
+    if not _has_paths(log, m):
         return None
     fig = _figure(7, 6, left=0.2, right=0.3, top=0.5, bottom=0.3)
     ax = fig.add_subplot(projection="3d")
@@ -345,7 +353,7 @@ def _tool_path_3d(log: Log, m: int) -> Figure | None:
 
 
 def _tool_path_xyz(log: Log, m: int) -> Figure | None:
-    if not _has_paths(log):
+    if not _has_paths(log, m):
         return None
     fig = _figure(9, 8, hspace=0.12)
     axes = fig.subplots(4, 1, sharex=True)
@@ -410,10 +418,11 @@ def _torques(log: Log, m: int) -> Figure | None:
     for k, lab in enumerate(log.joint_names):
         ax = axes[k]
         ax.fill_between(tt, -lo[:, k], hi[:, k], color=ACTUAL, lw=0.6, alpha=0.8)
-        if lim is not None:
+        limited = lim is not None and math.isfinite(lim[k])  # inf: no limit
+        if limited:
             for sgn in (1, -1):
                 ax.axhline(sgn * lim[k], color="r", ls="--", lw=1.0)
-        ax.set_title(lab + (f"  (limit ±{lim[k]:g} N·m)" if lim is not None else ""), fontsize=9)
+        ax.set_title(lab + (f"  (limit ±{lim[k]:g} N·m)" if limited else ""), fontsize=9)
         ax.set_ylabel("τ [N·m]")
         ax.grid(True, alpha=0.3)
     for ax in axes[nv:]:
@@ -427,7 +436,7 @@ def _torques(log: Log, m: int) -> Figure | None:
 def _summary(log: Log, m: int) -> Figure | None:
     fig = _figure(16, 9, left=0.75, right=0.2, top=0.7, bottom=0.55, wspace=0.3, hspace=0.3)
     grid = fig.add_gridspec(2, 3)
-    if _has_paths(log):
+    if _has_paths(log, m):
         _path3d_panel(fig.add_subplot(grid[0, 0], projection="3d"), log, m)
         _position_error_panel(fig.add_subplot(grid[0, 1]), log, m)
         fig.axes[-1].set_title("tool position error", fontsize=10)

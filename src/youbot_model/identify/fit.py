@@ -98,6 +98,9 @@ def identify(
         raise OptionError(f"model: expected a pinocchio.Model, got {type(model).__name__}")
     if rec.n != model.nv or model.nq != model.nv:
         raise LogError(f"expected {model.nv} joints (the model's), got {rec.n}", rec.source, "q")
+    if not np.any(rec.tau):
+        raise LogError("every torque is zero: there is nothing to identify (efforts not recorded?)",
+                       rec.source, "tau")  # fmt: skip
     if isinstance(iterations, bool) or not isinstance(iterations, (int, np.integer)) or iterations < 0:
         raise OptionError(f"iterations: expected an integer >= 0, got {iterations!r}")
     eps = float(prior) if isinstance(prior, (int, float)) and not isinstance(prior, bool) else math.nan

@@ -186,11 +186,22 @@ def prepare(recording: object, settings: FilterSettings) -> Samples:
     if t.size < need:
         raise LogError(f"too short: {t.size} samples, the filter needs at least {need}", r.source, "t")
     if settings.cutoff is not None:
-        sos = scipy.signal.butter(settings.order, settings.cutoff, fs=1.0 / h, output="sos")
-        pad = min(t.size - 1, math.ceil(3.0 / (settings.cutoff * h)))
+        cutoff = settings.cutoff
+        sos = scipy.signal.butter(settings.order, cutoff, fs=1.0 / h, output="sos")
+        pad = min(t.size - 1, math.ceil(3.0 / (cutoff * h)))
 
         def lowpass(x: np.ndarray) -> np.ndarray:
-            return scipy.signal.sosfiltfilt(sos, x, axis=0, padtype="odd", padlen=pad)
+            try:
+                y = scipy.signal.sosfiltfilt(sos, x, axis=0, padtype="odd", padlen=pad)
+            except (np.linalg.LinAlgError, ValueError) as exc:
+                y, why = None, f" ({type(exc).__name__}: {exc})"
+            else:
+                why = ""
+            if y is None or not np.all(np.isfinite(y)):
+                raise OptionError(f"cutoff: a {cutoff:g} Hz filter of a log sampled at {1.0 / h:.6g} Hz "
+                                  f"cannot be computed{why}: is the time column in seconds? (--cutoff 0: "
+                                  "no filter)") from None  # fmt: skip
+            return y
     else:
 
         def lowpass(x: np.ndarray) -> np.ndarray:

@@ -29,6 +29,14 @@ from youbot_model.identify.checks import (
     limit_problems,
     time_problems,
 )
+from youbot_model.identify.files import (
+    check_csv_row,
+    csv_columns,
+    read_csv_rows,
+    read_npz,
+    real_array,
+    reason,
+)
 from youbot_model.identify.ros import JointStates, bag_path, is_rostopic_csv, read_bag, read_rostopic_csv
 
 __all__ = ["CSV_COLUMNS", "CSV_TIME", "Recording", "load_recording", "read_joint_states", "save_csv"]
@@ -170,12 +178,7 @@ def _read(source: object, joint_names: tuple[str, ...] | None, topic: str | None
     if not path.is_file():
         raise LogError("no such log file", path)
     if path.suffix == ".npz":
-        try:
-            with np.load(path, allow_pickle=False) as z:
-                arrays = {k: z[k] for k in z.files}
-        except (OSError, ValueError) as exc:
-            raise LogError(f"not a readable .npz file: {exc}", path) from exc
-        return _from_arrays(arrays, str(path))
+        return _from_arrays(read_npz(path), str(path))
     if path.suffix == ".csv":
         header = _csv_header(path)
         if is_rostopic_csv(header):
@@ -206,25 +209,20 @@ def _inspect(js: JointStates, model: pin.Model | None, convention: str, force: b
 
 def _csv_header(path: Path) -> list[str]:
     try:
-        with path.open(newline="") as fh:
+        with path.open(newline="", encoding="utf-8-sig") as fh:
             return [h.strip() for h in next(csv.reader(fh), [])]
-    except (OSError, UnicodeDecodeError) as exc:
-        raise LogError(f"not a readable CSV file: {exc}", path) from exc
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise LogError(f"not a readable CSV file: {reason(exc)}", path) from None
 
 
 def _from_arrays(arrays: Mapping[str, Any], where: str) -> tuple[JointStates, np.ndarray | None]:
     for key in ("t", "q"):
         if key not in arrays:
             raise LogError("missing field", where, key)
-    try:
-        t = np.asarray(arrays["t"], dtype=float)
-        q = np.asarray(arrays["q"], dtype=float)
-        dq, tau = (None if arrays.get(k) is None else np.asarray(arrays[k], dtype=float)
-                   for k in ("dq", "tau"))  # fmt: skip
-        noise = arrays.get("tau_noise_std")
-        noise = None if noise is None else np.asarray(noise, dtype=float).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise LogError(f"not numeric: {exc}", where) from exc
+    t, q = real_array(arrays["t"], where, "t"), real_array(arrays["q"], where, "q")
+    dq, tau = (None if arrays.get(k) is None else real_array(arrays[k], where, k) for k in ("dq", "tau"))
+    noise = arrays.get("tau_noise_std")
+    noise = None if noise is None else real_array(noise, where, "tau_noise_std").reshape(-1)
     n = q.shape[1] if q.ndim == 2 else 0
     names = arrays.get("joint_names")
     names = tuple(str(s) for s in np.asarray(names).reshape(-1)) if names is not None else _names(n)
@@ -281,15 +279,11 @@ def _checked(r: Recording) -> Recording:
 
 
 def _read_csv(path: Path, joint_names: tuple[str, ...] | None) -> JointStates:
-    try:
-        with path.open(newline="") as fh:
-            rows = list(csv.reader(fh))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise LogError(f"not a readable CSV file: {exc}", path) from exc
+    rows = read_csv_rows(path)
     if len(rows) < 2:
         raise LogError("expected a header row and at least one data row", path)
     header = [h.strip() for h in rows[0]]
-    col = {h: k for k, h in enumerate(header)}
+    col = csv_columns(rows[0], path)
     tcol = next((c for c in CSV_TIME if c in col), None)
     if tcol is None:
         raise LogError(f"no time column ({' or '.join(CSV_TIME)}); header: {header}", path, "t")
@@ -321,8 +315,7 @@ def _read_csv(path: Path, joint_names: tuple[str, ...] | None) -> JointStates:
     idx = [col[c] for c in wanted]  # type: ignore[index]
     data = np.empty((len(rows) - 1, len(idx)))
     for r, row in enumerate(rows[1:]):
-        if len(row) < len(header):
-            raise LogError(f"line {r + 2}: expected {len(header)} values, got {len(row)}", path)
+        check_csv_row(row, len(header), r + 2, path)
         for c, k in enumerate(idx):
             try:
                 data[r, c] = float(row[k])

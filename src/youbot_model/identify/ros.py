@@ -19,7 +19,6 @@ stamp is zero (a publisher that leaves the stamp unset), counted from the first 
 
 from __future__ import annotations
 
-import csv
 import struct
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -28,6 +27,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from youbot_model.exceptions import LogError
+from youbot_model.identify.files import csv_columns, read_csv_rows
 
 __all__ = [
     "JOINT_STATE_TYPES",
@@ -228,15 +228,11 @@ def read_rostopic_csv(path: str | Path, joint_names: Sequence[str]) -> JointStat
             not a number (naming the line and the column), a missing joint.
     """
     where = str(path)
-    try:
-        with Path(path).open(newline="") as fh:
-            rows = list(csv.reader(fh))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise LogError(f"not a readable CSV file: {exc}", where) from exc
+    rows = read_csv_rows(path)
     if len(rows) < 2:
         raise LogError("expected a header row and at least one data row", where)
     header = [h.strip() for h in rows[0]]
-    col = {h: k for k, h in enumerate(header)}
+    col = csv_columns(header, where)
 
     def indexed(prefix: str) -> list[int]:
         out: list[int] = []

@@ -50,8 +50,10 @@ extension's).  The names:
   torques), ``ROWS_SUBNETS`` (recorded) and ``ROWS_SUBNETS_NN`` (with the learned subnet);
 * the guidance kernel's returned flags: the :class:`~control.core.guidance.GuidanceStatus` bits
   ``G_NEAR_SINGULAR``, ``G_JOINT_LIMIT`` below ``G_STATUS_MASK``, and ``G_NONFINITE`` (the task
-  error or rates are not finite: nothing computed), ``G_REDIRECT`` (``limits="redirect"`` and a
-  joint predicted out: the Python code re-solves); the columns of its output ``X`` (``n`` rows):
+  error or rates, a joint target or the residual are not finite: ``X`` not written, so no NaN
+  or infinity is ever returned as a target; the caller raises), ``G_REDIRECT``
+  (``limits="redirect"`` and a joint predicted out: the Python code re-solves); the columns
+  of its output ``X`` (``n`` rows):
   ``X_E`` (e_θ), ``X_DQ`` (q̇_d), ``X_DDQ`` (q̈_d), ``X_LIMITED`` (1.0 for a joint clamped at its
   limits), ``X_COLS`` of them; the entries of its ``info`` vector: ``INFO_SIGMA``,
   ``INFO_DAMPING``, ``INFO_MANIPULABILITY``, ``INFO_RESIDUAL``, ``INFO_SIZE`` of them; its

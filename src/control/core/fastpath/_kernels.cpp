@@ -89,7 +89,7 @@ constexpr int ROWS_PLAIN = 6, ROWS_SUBNETS = 11, ROWS_SUBNETS_NN = 12;
 constexpr int G_NEAR_SINGULAR = 1;      // GuidanceStatus.NEAR_SINGULAR
 constexpr int G_JOINT_LIMIT = 2;        // GuidanceStatus.JOINT_LIMIT (which joints: column X_LIMITED)
 constexpr int G_STATUS_MASK = 0xFF;     // the GuidanceStatus bits of the flags
-constexpr int G_NONFINITE = 1 << 8;     // the task error or rates are not finite: nothing computed
+constexpr int G_NONFINITE = 1 << 8;     // the task error, rates or joint targets are not finite: X not written
 constexpr int G_REDIRECT = 1 << 9;      // limits="redirect" and a joint predicted out: Python re-solves
 // GuidanceKernel: the columns of X (n rows): e_θ, q̇_d, q̈_d and 1.0 for a joint limited (clamp)
 constexpr int X_E = 0, X_DQ = 1, X_DDQ = 2, X_LIMITED = 3, X_COLS = 4;
@@ -941,7 +941,9 @@ class GuidanceKernel {
   // Writes X = [e_θ, q̇_d, q̈_d, limited] (n × X_COLS; limited: 1.0 for a joint clamped at its
   // limits, else 0.0), the task error e_x (6) and info = [σ_min, λ, √det G, residual]
   // (INFO_SIZE, indices INFO_*); returns the status bits | G_NONFINITE | G_REDIRECT (with either
-  // of the last two, X is not written; with G_NONFINITE neither are e_x and info).
+  // of the last two, X is not written; with G_NONFINITE e_x and info are not meaningful either).
+  // G_NONFINITE: the task error or rates, or a joint target or the residual, are not finite (no
+  // non-finite number is ever returned in X).
   int update(py::handle q, py::handle dq, py::handle p_d, py::handle R_d, py::handle v_d, py::handle w_d,
              py::handle a_d, py::handle dw_d, py::handle X, py::handle e_x, py::handle info) {
     const In iq = vec(q, n_, "q"), idq = vec(dq, n_, "dq"), ip = vec(p_d, 3, "sample.p"), iR = mat3(R_d, "sample.R"),
@@ -998,6 +1000,7 @@ class GuidanceKernel {
       if (weighting_ == WEIGHTING_ERROR_ONLY) Bw_.col(0) = K_.cwiseProduct(B_.col(0));
     }
     solve(info);
+    if (!X_.allFinite()) return G_NONFINITE;  // overflow in the solve: no non-finite target leaves
     int flags = info[INFO_DAMPING] > 0.0 ? G_NEAR_SINGULAR : 0;
     lim_.setZero();  // per joint: +1 predicted above its band, −1 below, 0 inside
     if (limit_mode_ != LIMITS_OFF) {
@@ -1024,6 +1027,7 @@ class GuidanceKernel {
       res_ = Bw_.col(0);
       res_.noalias() -= Jw_ * X_.col(0);
       residual = res_.norm();
+      if (!std::isfinite(residual)) return G_NONFINITE;
     }
     info[INFO_RESIDUAL] = residual;
     X.col(X_E) = X_.col(0);

@@ -83,8 +83,16 @@ from control.experiments.sweep.report import (
     summary_text,
     y_cells,
 )
-from control.experiments.sweep.run import make_sweep_controller, run_one, torque_chatter
-from control.experiments.sweep.table import TableError, TableWriter, format_value, read_table, table_line
+from control.experiments.sweep.run import check_spec, make_sweep_controller, run_one, torque_chatter
+from control.experiments.sweep.table import (
+    TableBusyError,
+    TableError,
+    TableLock,
+    TableWriter,
+    format_value,
+    read_table,
+    table_line,
+)
 
 __all__ = [
     "AXES",
@@ -102,10 +110,13 @@ __all__ = [
     "RunSpec",
     "Span",
     "SweepResult",
+    "TableBusyError",
     "TableError",
+    "TableLock",
     "TableWriter",
     "bandwidth_cells",
     "canonical",
+    "check_spec",
     "default_map_axis",
     "format_value",
     "grid",

@@ -1,23 +1,32 @@
 """Running a sweep (:func:`run_sweep`): the design's runs the table lacks, on local processes or
 on an existing Dask cluster, each row appended to the table as it finishes.
 
-Local runs go to a pool of fresh ``spawn`` interpreters that ignore SIGINT: Ctrl-C reaches the
-sweep only, which cancels the pending runs and keeps the rows written (run the same sweep again
-to resume).  A worker that dies loses its run (``lost``): it is not written, so a new sweep on
-the table runs it again.
+Every run's options are checked before the first run starts (:func:`check_spec`): a mistake
+is one :class:`~youbot_model.exceptions.OptionError`, not a table of failed runs.  The table is
+locked for the sweep's whole life (:class:`~control.experiments.sweep.table.TableLock`): a second
+sweep on it fails at once.
+
+Local runs go to a pool of fresh ``spawn`` interpreters that ignore SIGINT and die with the sweep
+(:func:`youbot_model.lifetime.die_with_parent`): Ctrl-C reaches the sweep only.  When the sweep
+is interrupted (any ``BaseException`` while it waits: ``KeyboardInterrupt``, or the exception a
+caller's SIGTERM handler raises), the runs in progress are dropped: the workers are killed at
+once (none is waited for, so a worker stuck on its result pipe cannot hang the sweep), the
+pending runs cancelled, the rows written kept (run the same sweep again to resume).  A worker
+that dies loses its run (``lost``): it is not written, so a new sweep on the table runs it again.
 """
 
 from __future__ import annotations
 
 import os
+import signal
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
 from control.experiments.sweep.design import RunSpec, unique_specs
-from control.experiments.sweep.run import run_one
-from control.experiments.sweep.table import TableWriter, read_table
+from control.experiments.sweep.run import check_spec, run_one
+from control.experiments.sweep.table import TableLock, TableWriter, read_table
 from youbot_model.exceptions import OptionError
 
 __all__ = ["SweepResult", "run_sweep"]
@@ -64,12 +73,25 @@ def run_sweep(
         on_row: called with each new row after it is written.
 
     Raises:
+        OptionError, UnknownNameError: a run's options are invalid (checked before any run).
+        TableBusyError: another sweep is writing the table.
         TableError: the table is not a sweep table.  Exceptions of ``on_row`` and
         ``KeyboardInterrupt`` stop the sweep after the rows already written (the pending
         local runs are cancelled).
     """
     table = Path(table)
     specs = unique_specs(specs)
+    for s in specs:
+        check_spec(s)
+    if not (workers is None or (isinstance(workers, int) and workers >= 1)):
+        raise OptionError(f"workers: expected an integer >= 1, got {workers!r}")
+    with TableLock(table):
+        return _locked_sweep(specs, table, workers, scheduler, progress, limit, on_row)
+
+
+def _locked_sweep(specs: list[RunSpec], table: Path, workers: int | None, scheduler: str | None,
+                  progress: bool | None, limit: int | None,
+                  on_row: Callable[[dict[str, Any]], None] | None) -> SweepResult:  # fmt: skip
     done = {r["run_id"] for r in read_table(table, repair=True)}
     todo = [s for s in specs if s.run_id not in done]
     skipped = len(specs) - len(todo)
@@ -77,8 +99,6 @@ def run_sweep(
         todo = todo[:max(int(limit), 0)]
     if workers is None:
         workers = os.cpu_count() or 1
-    if not (isinstance(workers, int) and workers >= 1):
-        raise OptionError(f"workers: expected an integer >= 1, got {workers!r}")
     from tqdm import tqdm
 
     show = sys.stderr.isatty() if progress is None else progress
@@ -112,12 +132,29 @@ def run_sweep(
     return SweepResult(rows, counts["ran"], skipped, len(specs) - len(rows), counts["lost"])
 
 
-def _ignore_sigint() -> None:
+def _worker_init() -> None:
     """Worker processes leave Ctrl-C to the sweep, which cancels the pending runs and keeps
-    the rows written (a worker hit by SIGINT would print a traceback and break the pool)."""
-    import signal
+    the rows written (a worker hit by SIGINT would print a traceback and break the pool), take
+    the default action of SIGTERM, and die with the sweep."""
+    from youbot_model.lifetime import die_with_parent, watch_parent
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # blocked by the sweep at the start
+    die_with_parent(signal.SIGKILL)
+    watch_parent(sig=signal.SIGKILL)
+
+
+def _kill_workers(others: set[Any]) -> None:
+    """Kill this process' multiprocessing children that are not in ``others`` (the pool's
+    workers) and reap them."""
+    import multiprocessing
+
+    children = [p for p in multiprocessing.active_children() if p not in others]
+    for p in children:
+        p.kill()
+    for p in children:
+        p.join(5.0)
 
 
 def _run_processes(todo: Sequence[RunSpec], workers: int, accept: Callable[[dict], None]) -> int:
@@ -125,11 +162,19 @@ def _run_processes(todo: Sequence[RunSpec], workers: int, accept: Callable[[dict
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     lost = 0
+    others = set(multiprocessing.active_children())  # the caller's own children are not killed
     # "spawn": fresh interpreters, safe whatever threads this process runs (a Dask client, tqdm)
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(todo)), initializer=_ignore_sigint,
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(todo)), initializer=_worker_init,
                                mp_context=multiprocessing.get_context("spawn"))  # fmt: skip
+    futures: list[Any] = []
     try:
-        futures = [pool.submit(run_one, s) for s in todo]
+        # the workers start blocking SIGINT (inherited), so a Ctrl-C while one starts does not
+        # reach it before its initializer ignores SIGINT; the sweep gets it once unblocked
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            futures = [pool.submit(run_one, s) for s in todo]
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
         for fut in as_completed(futures):
             try:
                 row = fut.result()
@@ -137,8 +182,11 @@ def _run_processes(todo: Sequence[RunSpec], workers: int, accept: Callable[[dict
                 lost += 1
                 continue
             accept(row)
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    except BaseException:  # interrupted: drop the runs in progress, wait for nobody
+        _kill_workers(others)  # the pool sees its workers die and fails every pending run
+        pool.shutdown(wait=True)
+        raise
+    pool.shutdown(wait=True, cancel_futures=True)
     return lost
 
 

@@ -20,6 +20,7 @@ from control.experiments.sweep.report import (
     y_cells,
 )
 from youbot_model.exceptions import UnknownNameError
+from youbot_model.files import atomic_path
 
 __all__ = ["DPI", "GAIN_COLORS", "plot_maps"]
 
@@ -113,7 +114,8 @@ def plot_maps(rows: Sequence[Mapping[str, Any]], out_dir: str | Path,
         cb = fig.colorbar(mesh, ax=ax, pad=0.02, fraction=0.05)
         cb.set_label("final |q_d − q| [rad]", fontsize=8)
         path = out / f"error_map_{gains}_{_ms(period)}.png"
-        fig.savefig(path, dpi=DPI)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=DPI)
         written.append(path)
     fig = _figure(8.0, 4.5, left=0.9, right=0.3, top=0.5, bottom=0.6)
     ax = fig.add_subplot()
@@ -133,6 +135,7 @@ def plot_maps(rows: Sequence[Mapping[str, Any]], out_dir: str | Path,
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="lower left")
     path = out / "stable_fraction.png"
-    fig.savefig(path, dpi=DPI)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=DPI)
     written.append(path)
     return written

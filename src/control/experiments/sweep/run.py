@@ -22,7 +22,7 @@ import pinocchio as pin
 from control.experiments.sweep.design import RESULTS, RunSpec, canonical
 from youbot_model.conventions import TOOL_FRAME
 
-__all__ = ["make_sweep_controller", "run_one", "torque_chatter"]
+__all__ = ["check_spec", "make_sweep_controller", "run_one", "torque_chatter"]
 
 
 def make_sweep_controller(spec: RunSpec, model: pin.Model, believed: pin.Model) -> Any:
@@ -48,6 +48,30 @@ def torque_chatter(tau: np.ndarray, t: np.ndarray, limit: np.ndarray) -> float:
         return 0.0
     d2 = np.diff(sel, 2, axis=0)
     return float(np.max(np.sqrt(np.mean(d2 * d2, axis=0)) / (4.0 * limit)))
+
+
+def check_spec(spec: RunSpec) -> None:
+    """Check the options of a run before any run starts (cheap: no model is loaded): the
+    scenario's name, the gains' split of the bandwidth and the simulation's settings
+    (:class:`control.sim.simulation.SimConfig`: duration, period, divergence bound).
+
+    Raises:
+        OptionError, UnknownNameError: the value that :func:`run_one` would record as the run's
+        error, with the run's parameters named.
+    """
+    from control.core.gains import split_bandwidth
+    from control.experiments import scenarios
+    from control.sim.simulation import SimConfig
+    from youbot_model.exceptions import OptionError
+
+    scenarios.get(spec.scenario)
+    try:
+        split_bandwidth(spec.bandwidth_rad_s, spec.zeta)
+        SimConfig(duration=spec.duration_s, period=spec.period_s, seed=spec.seed,
+                  divergence=spec.divergence_rad, progress=False)  # fmt: skip
+    except ValueError as exc:  # OptionError, or a value the gains reject
+        raise OptionError(f"{exc} (run {spec.run_id}: {spec.gains} gains, bandwidth "
+                          f"{spec.bandwidth_rad_s:g} rad/s, period {spec.period_s:g} s)") from None
 
 
 def run_one(spec: RunSpec) -> dict[str, Any]:

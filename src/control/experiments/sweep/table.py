@@ -5,11 +5,18 @@ appended and flushed as each run finishes (:class:`TableWriter`), read back type
 A sweep started again on the same table skips the runs already in it (each run's id is a hash
 of its parameters), so an interrupted sweep resumes where it stopped; a line cut off by the
 interruption is dropped when the table is read.
+
+One sweep at a time writes a table: :class:`TableLock` holds an exclusive ``fcntl.flock`` on
+``TABLE.lock`` beside it (the holder's pid written in it) for as long as the sweep runs; a second
+sweep on the same table gets :class:`TableBusyError` at once instead of running the same runs
+again.  Each row is appended with a single ``write`` on a file opened ``O_APPEND``, so a signal
+never leaves half a row behind a complete one.
 """
 
 from __future__ import annotations
 
 import csv
+import fcntl
 import io
 import os
 from collections.abc import Mapping
@@ -18,8 +25,10 @@ from typing import Any
 
 from control.experiments.sweep.design import COLUMNS
 from youbot_model.exceptions import OptionError
+from youbot_model.files import atomic_write_text
 
-__all__ = ["TableError", "TableWriter", "format_value", "read_table", "table_line"]
+__all__ = ["TableBusyError", "TableError", "TableLock", "TableWriter", "format_value", "read_table",
+           "table_line"]
 
 _TYPES: dict[str, type] = {"scenario": str, "plant": str, "gains": str, "seed": int, "stable": bool,
                            "completed": bool, "error": str, "run_id": str}  # fmt: skip
@@ -97,29 +106,82 @@ def read_table(path: str | Path, repair: bool = False) -> list[dict[str, Any]]:
         seen.add(row["run_id"])
         rows.append(row)
     if repair and not clean:
-        tmp = path.with_name(path.name + ".tmp")
         header_line = table_line(dict(zip(COLUMNS, COLUMNS, strict=True)))
-        tmp.write_text(header_line + "".join(table_line(r) for r in rows), encoding="utf-8")
-        os.replace(tmp, path)
+        atomic_write_text(path, header_line + "".join(table_line(r) for r in rows))
     return rows
 
 
+class TableBusyError(OptionError):
+    """Another sweep holds the table's lock (it is being written)."""
+
+
+class TableLock:
+    """An exclusive, non-blocking lock on a table: ``fcntl.flock`` on ``TABLE.lock`` beside it.
+
+    Use as a context manager (or :meth:`acquire` / :meth:`release`).  The lock file stays (it
+    holds the pid of the last holder); the lock goes with the process, however it ends.
+
+    Raises:
+        TableBusyError: another process holds the lock (the message names the table and its pid).
+    """
+
+    def __init__(self, table: str | Path):
+        self.table = Path(table)
+        self.path = self.table.with_name(self.table.name + ".lock")
+        self.fd: int | None = None
+
+    def acquire(self) -> None:
+        """Take the lock, or raise :class:`TableBusyError` at once."""
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "?"
+            os.close(fd)
+            raise TableBusyError(f"table {self.table} is being written by another sweep "
+                                 f"(pid {holder})") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+        self.fd = fd
+
+    def release(self) -> None:
+        """Let the lock go (closing the lock file)."""
+        if self.fd is not None:
+            fd, self.fd = self.fd, None
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            os.close(fd)
+
+    def __enter__(self) -> TableLock:
+        self.acquire()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+
 class TableWriter:
-    """Appends rows to the table, one flushed line each (the header first on a new file)."""
+    """Appends rows to the table, one line each in a single ``write`` (``O_APPEND``; the header
+    first on a new file)."""
 
     def __init__(self, path: Path):
         path.parent.mkdir(parents=True, exist_ok=True)
         new = not path.exists() or path.stat().st_size == 0
-        self.f = open(path, "a", encoding="utf-8", newline="")  # closed by close()
+        self.fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)  # closed by close()
         if new:
-            self.f.write(table_line(dict(zip(COLUMNS, COLUMNS, strict=True))))
-            self.f.flush()
+            self._append(table_line(dict(zip(COLUMNS, COLUMNS, strict=True))))
+
+    def _append(self, line: str) -> None:
+        data = line.encode("utf-8")
+        while data:  # a regular file takes it in one write; loop only for a short write
+            data = data[os.write(self.fd, data):]
 
     def write(self, row: Mapping[str, Any]) -> None:
-        """Append the row's line and flush it."""
-        self.f.write(table_line(row))
-        self.f.flush()
+        """Append the row's line (it is in the file when this returns)."""
+        self._append(table_line(row))
 
     def close(self) -> None:
         """Close the file."""
-        self.f.close()
+        if self.fd >= 0:
+            os.close(self.fd)
+            self.fd = -1

@@ -58,11 +58,19 @@ effort, which leaves the rest for gravity and friction.
 run the steps from the command line; the ``teach`` scenario (:mod:`control.experiments.scenarios`)
 runs them all.  Units: SI (rad, rad/s, rad/s², m, N, s); positions world frame.
 
+Limits that stay limits: a velocity or acceleration bound given to :meth:`Limits.of` or
+:func:`repeat` may only tighten the model's (its URDF velocity limits, :data:`ACCELERATION_LIMIT`);
+the report's ``velocity_ratio`` and ``acceleration_ratio`` are against the model's limits.  A
+recording, a quintic or a replay whose estimated memory exceeds :data:`MEMORY_BUDGET` (2 GB) is
+refused before it starts (:mod:`~control.experiments.teach.budget`).
+
 The package: :mod:`~control.experiments.teach.guiding` (step 1),
 :mod:`~control.experiments.teach.smoothing` (step 2 and the limit margins),
-:mod:`~control.experiments.teach.replaying` (steps 3 and 4, and the scenario).
+:mod:`~control.experiments.teach.replaying` (steps 3 and 4, and the scenario),
+:mod:`~control.experiments.teach.budget` (the memory estimates).
 """
 
+from control.experiments.teach.budget import BYTES_PER_KNOT, BYTES_PER_SAMPLE, MEMORY_BUDGET, check_memory
 from control.experiments.teach.guiding import (
     TEACH_DURATION,
     TEACH_HAND_DAMPING,
@@ -88,8 +96,11 @@ from control.experiments.teach.smoothing import (
 
 __all__ = [
     "ACCELERATION_LIMIT",
+    "BYTES_PER_KNOT",
+    "BYTES_PER_SAMPLE",
     "CUTOFF",
     "KNOT_SPACING",
+    "MEMORY_BUDGET",
     "POSITION_MARGIN",
     "RECORD_TOLERANCE",
     "SETTLE",
@@ -101,6 +112,7 @@ __all__ = [
     "TEACH_WAYPOINTS",
     "Limits",
     "TaughtTrajectory",
+    "check_memory",
     "limit_margins",
     "record_hand_guided",
     "repeat",

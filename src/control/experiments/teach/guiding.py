@@ -15,10 +15,12 @@ import pinocchio as pin
 
 from control.core.baselines import GravityCompensation
 from control.experiments.setups import Hold, arm_pose
+from control.experiments.teach.budget import BYTES_PER_SAMPLE, MEMORY_BUDGET, check_memory
 from control.sim.hand import HandOnPlant, HandPath, VirtualHand
 from control.sim.plants import make_plant
 from control.sim.simulation import SimConfig, SimResult, simulate
 from youbot_model.conventions import TOOL_FRAME
+from youbot_model.validation import as_positive
 
 __all__ = [
     "TEACH_DURATION",
@@ -57,8 +59,8 @@ def teaching_hand(model: pin.Model, q0: np.ndarray, stiffness: float = TEACH_HAN
 
 def record_hand_guided(robot: pin.RobotWrapper, plant: str = "pinocchio", q0: object = None,
                        duration: float = TEACH_DURATION, period: float = 1e-3, seed: int = 0,
-                       hand: VirtualHand | None = None, progress: bool | None = False, jitter: float = 0.0
-                       ) -> SimResult:  # fmt: skip
+                       hand: VirtualHand | None = None, progress: bool | None = False, jitter: float = 0.0,
+                       memory_budget: float = MEMORY_BUDGET) -> SimResult:  # fmt: skip
     """The guided phase (:mod:`control.experiments.teach`, step 1): gravity compensation with the
     hand on the tool.
 
@@ -69,11 +71,22 @@ def record_hand_guided(robot: pin.RobotWrapper, plant: str = "pinocchio", q0: ob
         duration: recording length [s]; period: control period [s]; seed: the simulation's seed;
             jitter: the period's jitter half-width [s].
         hand: the :class:`VirtualHand` (default :func:`teaching_hand`).
+        memory_budget: the bound [bytes] on the recording's estimated memory
+            (:mod:`~control.experiments.teach.budget`; ``math.inf``: none).
 
     Returns:
         the run (:class:`SimResult`); its log also holds ``hand_t``, ``hand_force`` [N],
         ``hand_point`` [m] (world).
+
+    Raises:
+        OptionError: ``duration`` / ``period`` not positive finite numbers, or a recording whose
+            estimated memory exceeds ``memory_budget`` (checked before any work).
     """
+    duration = as_positive(duration, "duration", "s")
+    period = as_positive(period, "period", "s")
+    check_memory(duration / period + 1, BYTES_PER_SAMPLE,
+                 f"recording of duration {duration:g} s at period {period:g} s (control periods)",
+                 memory_budget)  # fmt: skip
     model = robot.model
     q0 = arm_pose(model, list(TEACH_START_DEG)) if q0 is None else np.asarray(q0, dtype=np.float64)
     hand = teaching_hand(model, q0) if hand is None else hand

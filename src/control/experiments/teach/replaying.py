@@ -15,8 +15,10 @@ import pinocchio as pin
 
 import youbot_model as ym
 from control.experiments.controllers import make_controller
+from control.experiments.teach.budget import BYTES_PER_SAMPLE, MEMORY_BUDGET, check_memory
 from control.experiments.teach.guiding import TEACH_DURATION, record_hand_guided
 from control.experiments.teach.smoothing import (
+    ACCELERATION_LIMIT,
     CUTOFF,
     KNOT_SPACING,
     POSITION_MARGIN,
@@ -39,7 +41,8 @@ SETTLE = 0.5
 
 def replay(traj: TaughtTrajectory, robot: pin.RobotWrapper, plant: str = "pinocchio", period: float = 1e-3,
            perturb: float = 0.5, seed: int = 0, controller: str = "adaptive", bandwidth: float = 150.0,
-           progress: bool | None = False, **sim_options: Any) -> SimResult:  # fmt: skip
+           progress: bool | None = False, memory_budget: float = MEMORY_BUDGET, **sim_options: Any
+           ) -> SimResult:  # fmt: skip
     """Track ``traj`` from its first pose at rest, for its duration + :data:`SETTLE` s.
 
     Args:
@@ -50,6 +53,9 @@ def replay(traj: TaughtTrajectory, robot: pin.RobotWrapper, plant: str = "pinocc
         perturb: the controller's parameter error p (each parameter × a factor in [1 − p, 1 + p]).
         controller: a name of :data:`control.experiments.controllers.CONTROLLERS` (default the adaptive one).
         bandwidth: ω [rad/s] of the gain design.
+        memory_budget: the bound [bytes] on the replay's estimated memory
+            (:mod:`~control.experiments.teach.budget`; ``math.inf``: none), checked before the run:
+            OptionError beyond it.
         **sim_options: more :class:`SimConfig` fields (jitter, noise_q, ...).
     """
     model = robot.model
@@ -62,7 +68,11 @@ def replay(traj: TaughtTrajectory, robot: pin.RobotWrapper, plant: str = "pinocc
     if not 0.0 <= perturb <= 0.9:  # False for NaN
         raise OptionError(f"perturb: expected a fraction in [0, 0.9], got {perturb!r}")
     believed = perturbed_model(model, perturb, seed) if perturb > 0 else model
+    # make_controller checks the period
     ctrl = make_controller(controller, model, believed, period, perturb == 0.0, bandwidth, plant)
+    run = traj.duration + SETTLE
+    check_memory(run / period, BYTES_PER_SAMPLE, f"replay of {run:.6g} s (time scale {traj.scale:.4g}) at "
+                 f"period {period:g} s (control periods)", memory_budget)  # fmt: skip
     config = SimConfig(duration=traj.duration + SETTLE, period=period, seed=seed, progress=progress,
                        **sim_options)  # fmt: skip
     return simulate(make_plant(plant, robot), ctrl, traj, config, q0=traj.sample(0.0).q)
@@ -108,21 +118,38 @@ def replay_errors(model: pin.Model, t_rec: np.ndarray, q_rec: np.ndarray, traj: 
 def repeat(t_rec: np.ndarray, q_rec: np.ndarray, robot: pin.RobotWrapper, plant: str = "pinocchio",
            period: float = 1e-3, perturb: float = 0.5, seed: int = 0, limits: Limits | None = None,
            cutoff: float = CUTOFF, knot_spacing: float = KNOT_SPACING, margin: float = POSITION_MARGIN,
-           **options: Any) -> tuple[SimResult, TaughtTrajectory]:  # fmt: skip
+           memory_budget: float = MEMORY_BUDGET, **options: Any
+           ) -> tuple[SimResult, TaughtTrajectory]:  # fmt: skip
     """Smooth a recording ``(t_rec [s], q_rec [rad])`` and replay it (steps 2–4): the replay's
-    :class:`SimResult` (metrics: the run's, :func:`replay_errors`, :func:`limit_margins`, the time
-    scale) and the trajectory."""
+    :class:`SimResult` (metrics: the run's, :func:`replay_errors`, the time scale, the limits used,
+    and :func:`limit_margins` against the *model's* limits — its position and velocity limits and
+    :data:`~control.experiments.teach.ACCELERATION_LIMIT` —, so that a ratio ≤ 1 means within what
+    the robot allows, whatever ``limits`` were given) and the trajectory.
+
+    ``limits`` (default :meth:`Limits.of` the model) may only tighten the model's limits
+    (OptionError otherwise); ``memory_budget`` [bytes] bounds the smoothing's and the replay's
+    estimated memory (:mod:`~control.experiments.teach.budget`), checked before each.
+    """
     model = robot.model
-    limits = Limits.of(model) if limits is None else Limits.checked(limits, model.nv)
-    traj = smooth_within_limits(t_rec, q_rec, limits, cutoff, knot_spacing, margin)
-    res = replay(traj, robot, plant, period, perturb, seed, **options)
+    allowed = Limits.of(model)
+    limits = allowed if limits is None else Limits.checked(limits, model.nv)
+    if not limits.within(allowed):
+        v = np.array2string(allowed.velocity, precision=4)
+        raise OptionError(f"limits: expected limits within the model's (positions inside its range, velocity "
+                          f"at most {v} rad/s, acceleration at most {ACCELERATION_LIMIT:g} rad/s²): a given "
+                          "limit may only tighten them")  # fmt: skip
+    traj = smooth_within_limits(t_rec, q_rec, limits, cutoff, knot_spacing, margin,
+                                memory_budget=memory_budget)  # fmt: skip
+    res = replay(traj, robot, plant, period, perturb, seed, memory_budget=memory_budget, **options)
     metrics = {**res.metrics, **replay_errors(model, t_rec, q_rec, traj, res),
                "time_scale": traj.scale, "trajectory_duration_s": traj.duration,
                "recording_duration_s": float(t_rec[-1] - t_rec[0]), "cutoff_Hz": cutoff,
                "knot_spacing_s": knot_spacing, "position_margin_kept_rad": margin,
                "velocity_limit_rad_s": limits.velocity.tolist(),
                "acceleration_limit_rad_s2": limits.acceleration.tolist(),
-               "squeeze": traj.squeeze.tolist(), **limit_margins(traj, limits)}  # fmt: skip
+               "model_velocity_limit_rad_s": allowed.velocity.tolist(),
+               "model_acceleration_limit_rad_s2": allowed.acceleration.tolist(),
+               "squeeze": traj.squeeze.tolist(), **limit_margins(traj, allowed)}  # fmt: skip
     return SimResult(res.log, metrics), traj
 
 

@@ -18,6 +18,7 @@ import pinocchio as pin
 from scipy.interpolate import BSpline, PPoly, make_interp_spline, make_smoothing_spline
 
 from control.core.trajectories import JointSample
+from control.experiments.teach.budget import BYTES_PER_KNOT, MEMORY_BUDGET, check_memory
 from youbot_model.exceptions import LogError, NonFiniteError, OptionError, ShapeError
 from youbot_model.validation import as_positive
 
@@ -178,13 +179,47 @@ class Limits(_LimitFields):
     @classmethod
     def of(cls, model: pin.Model, acceleration: float = ACCELERATION_LIMIT,
            velocity: float | None = None) -> Limits:  # fmt: skip
-        """The model's position and velocity limits (``velocity`` [rad/s] replaces the latter)
-        and ``acceleration`` [rad/s²] for every joint."""
+        """The model's limits, maybe tightened: its position limits, its velocity limits (the
+        URDF's) or ``velocity`` [rad/s] on every joint, and ``acceleration`` [rad/s²] (default
+        :data:`ACCELERATION_LIMIT`, the toolkit's bound: the model gives none) on every joint.
+
+        A given limit may only tighten the model's, never loosen it.
+
+        Raises:
+            OptionError: ``velocity`` or ``acceleration`` not a positive finite number, or
+                ``velocity`` above the model's velocity limit of some joint, or
+                ``acceleration`` above :data:`ACCELERATION_LIMIT` (the message gives the model's
+                limit).
+        """
         n = model.nv
-        v = model.velocityLimit.copy() if velocity is None else np.full(n, as_positive(velocity, "velocity",
-                                                                                      "rad/s"))  # fmt: skip
+        v_model = model.velocityLimit.copy()
+        v = v_model if velocity is None else np.full(n, as_positive(velocity, "velocity", "rad/s"))
+        if np.any(v > v_model):
+            j = int(np.argmax(v > v_model))
+            raise OptionError(f"velocity limit {float(v[j]):g} rad/s is above the model's "
+                              f"{float(v_model[j]):.8g} rad/s (joint {_joint_name(model, j)}, from its "
+                              "URDF): a given limit may only tighten the model's")  # fmt: skip
         a = np.full(n, as_positive(acceleration, "acceleration", "rad/s²"))
+        if np.any(a > ACCELERATION_LIMIT):
+            raise OptionError(f"acceleration limit {float(a[0]):g} rad/s² is above the toolkit's "
+                              f"{ACCELERATION_LIMIT:g} rad/s² (ACCELERATION_LIMIT: the model gives none): a "
+                              "given limit may only tighten it")  # fmt: skip
         return cls(model.lowerPositionLimit.copy(), model.upperPositionLimit.copy(), v, a)
+
+    def within(self, other: Limits) -> bool:
+        """Whether these limits are at least as tight as ``other`` on every joint (positions
+        inside, velocity and acceleration bounds not above)."""
+        return bool(np.all(self.lower >= other.lower) and np.all(self.upper <= other.upper)
+                    and np.all(self.velocity <= other.velocity)
+                    and np.all(self.acceleration <= other.acceleration))  # fmt: skip
+
+
+def _joint_name(model: pin.Model, j: int) -> str:
+    """The name of the joint of velocity index ``j`` (its index when there is none)."""
+    for jid in range(1, model.njoints):
+        if model.joints[jid].idx_v <= j < model.joints[jid].idx_v + model.joints[jid].nv:
+            return repr(model.names[jid])
+    return str(j)
 
 
 def limit_margins(traj: TaughtTrajectory, limits: Limits) -> dict[str, Any]:
@@ -205,7 +240,8 @@ def limit_margins(traj: TaughtTrajectory, limits: Limits) -> dict[str, Any]:
 
 def smooth_within_limits(t: object, q: object, limits: Limits, cutoff: float = CUTOFF,
                          knot_spacing: float = KNOT_SPACING, margin: float = POSITION_MARGIN,
-                         tolerance: float = RECORD_TOLERANCE) -> TaughtTrajectory:  # fmt: skip
+                         tolerance: float = RECORD_TOLERANCE, memory_budget: float = MEMORY_BUDGET
+                         ) -> TaughtTrajectory:  # fmt: skip
     """A smooth trajectory through a recorded joint path that respects ``limits`` exactly
     (:mod:`control.experiments.teach`, step 2).
 
@@ -218,13 +254,16 @@ def smooth_within_limits(t: object, q: object, limits: Limits, cutoff: float = C
         margin: distance kept from the position limits [rad], ≥ 0.
         tolerance: how far [rad] a sample may lie outside the limits and still be clipped, ≥ 0
             (default :data:`RECORD_TOLERANCE`; :mod:`control.experiments.teach`, step a).
+        memory_budget: the bound [bytes] on the quintic's estimated memory
+            (:mod:`~control.experiments.teach.budget`; ``math.inf``: none), checked before any
+            work.
 
     Raises:
         ShapeError: bad shapes (of ``t``, ``q`` or ``limits``); NonFiniteError: a NaN or
             infinite sample or limit; OptionError: too short a recording, non-increasing times, a
-            bad option or limit (:class:`Limits`), or a margin that leaves no room inside a joint's
-            limits; LogError (field ``q``): a sample more than ``tolerance`` outside its joint's
-            limits.
+            bad option or limit (:class:`Limits`), a margin that leaves no room inside a joint's
+            limits, or knots so close that the quintic would exceed ``memory_budget``; LogError
+            (field ``q``): a sample more than ``tolerance`` outside its joint's limits.
     """
     try:
         t = np.asarray(t, dtype=np.float64)
@@ -251,6 +290,9 @@ def smooth_within_limits(t: object, q: object, limits: Limits, cutoff: float = C
     if span < 2 * h:
         raise OptionError(f"t: the recording lasts {span:.3g} s; at least 2 knot spacings ({2 * h:g} s) "
                           "are needed")
+    check_memory(span / h + 1, BYTES_PER_KNOT, f"knot spacing {h:g} s over the recording's {span:.6g} s "
+                 "(knots)", memory_budget)  # fmt: skip
+    n_knots = math.ceil(span / h) + 1
     lo_m, hi_m = lo + margin, hi - margin
     if np.any(lo_m >= hi_m):
         j = int(np.argmax(lo_m >= hi_m))
@@ -278,7 +320,7 @@ def smooth_within_limits(t: object, q: object, limits: Limits, cutoff: float = C
     u_all = np.concatenate([-pad[::-1], u, span + pad])
     q_all = np.concatenate([np.repeat(first, pad.size, 0), qc, np.repeat(last, pad.size, 0)])
     smooth = make_smoothing_spline(u_all, q_all, lam=lam, axis=0)
-    knots = np.linspace(0.0, span, math.ceil(span / h) + 1)  # (c)
+    knots = np.linspace(0.0, span, n_knots)  # (c)
     z = np.zeros(nv)
     quintic = make_interp_spline(knots, smooth(knots), k=5, bc_type=([(1, z), (2, z)], [(1, z), (2, z)]),
                                  axis=0)  # fmt: skip
