@@ -421,19 +421,6 @@ def test_bad_call_arguments_raise_the_documented_errors(models):
     assert ok.recovery_samples == 3 and ok.missed_budget == 2.0
 
 
-@pytest.mark.parametrize("error", [np.linalg.LinAlgError("singular"), FloatingPointError("overflow"),
-                                   ZeroDivisionError("0")])  # fmt: skip
-def test_a_numerical_error_of_the_inner_controller_holds(models, error):
-    model, believed = models
-    q, dq, q_d, dq_d, ddq_d = _state(model)
-    safe = SafeController(Scripted(model.nv, [np.zeros(model.nv), error]), believed, period=T)
-    safe.torque(q, dq, q_d, dq_d, ddq_d, T)
-    tau = safe.torque(q, dq, q_d, dq_d, ddq_d, T)
-    np.testing.assert_allclose(tau, _gravity(believed, q), rtol=0, atol=1e-12)
-    assert safe.counts["controller_error"] == 1 and safe.holding
-    assert type(error).__name__ in safe.events[-2].detail
-
-
 class _OwnError(Exception):
     """An exception type of the inner controller's own."""
 
@@ -442,7 +429,8 @@ class _OwnError(Exception):
                                    IndexError("index 9 is out of bounds"),
                                    AttributeError("'NoneType' object has no attribute 'tau'"),
                                    MemoryError("out of memory"), OSError(5, "Input/output error"),
-                                   _OwnError("its own")])  # fmt: skip
+                                   _OwnError("its own"), np.linalg.LinAlgError("singular"),
+                                   FloatingPointError("overflow"), ZeroDivisionError("0")])  # fmt: skip
 def test_any_exception_of_the_inner_controller_holds_or_is_a_safety_error(models, error):
     """Whatever the inner controller raises (an ``Exception``) is the event ``controller_error``
     (type and message named) and the hold torque, the believed model's gravity; under

@@ -22,6 +22,7 @@ from pathlib import Path
 import pytest
 
 from control.experiments.sweep import COLUMNS, read_table
+from procs import alive
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
 
@@ -47,15 +48,6 @@ def descendants(pid: int) -> set[int]:
                     out.add(k)
                     todo.append(k)
     return out
-
-
-def alive(pid: int) -> bool:
-    """``pid`` exists and is not a zombie."""
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return False
-    return stat.rsplit(")", 1)[1].split()[0] != "Z"
 
 
 def _holds_lock(table: Path, pid: int) -> bool:

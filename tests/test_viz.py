@@ -43,6 +43,7 @@ import pytest
 import youbot_model as ym
 from control.sim.logs import load_log
 from control.viz import playback as viz
+from procs import alive
 from viz_logs import synthetic_log
 from youbot_model.exceptions import LogError, OptionError
 
@@ -389,14 +390,6 @@ def _server_children(pid: int) -> list[int]:
     return out
 
 
-def _gone(pid: int) -> bool:
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return True
-    return stat.rsplit(")", 1)[1].split()[0] == "Z"
-
-
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 @pytest.mark.parametrize("sig", [signal.SIGHUP, signal.SIGKILL])
 def test_the_server_dies_with_youbot_play(log8, sig):
@@ -415,14 +408,14 @@ def test_the_server_dies_with_youbot_play(log8, sig):
         proc.send_signal(sig)
         proc.wait(timeout=20)
         deadline = time.monotonic() + 5.0
-        while time.monotonic() < deadline and not _gone(server[0]):
+        while time.monotonic() < deadline and alive(server[0]):
             time.sleep(0.05)
-        assert _gone(server[0]), f"the server {server[0]} outlived its parent ({sig.name})"
+        assert not alive(server[0]), f"the server {server[0]} outlived its parent ({sig.name})"
         assert not _listening(port)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
         for pid in server:
-            if not _gone(pid):
+            if alive(pid):
                 os.kill(pid, signal.SIGKILL)
