@@ -74,6 +74,7 @@ nav:
   - Testing: testing.md
   - Results:
       - Fault matrices: results/faults.md
+      - Reproducing the thesis: reproduction.md
   - API reference:
       - youbot_model: api/youbot_model.md
       - control: api/control.md

@@ -11,15 +11,30 @@ import pytest
 DATA = Path(__file__).parent / "data"
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _fln_cache(tmp_path_factory):
+    """The functional-link controller's basis cache goes to a folder of the test session (and of
+    the tools the tests start), never to the user's cache."""
+    import os
+
+    old = os.environ.get("YOUBOT_FLN_CACHE")
+    os.environ["YOUBOT_FLN_CACHE"] = str(tmp_path_factory.getbasetemp() / "fln_cache")
+    yield
+    if old is None:
+        os.environ.pop("YOUBOT_FLN_CACHE", None)
+    else:
+        os.environ["YOUBOT_FLN_CACHE"] = old
+
+
 @pytest.fixture(scope="session")
 def kuka_ref() -> dict:
-    """KUKA's published youBot numbers (copy of ../shared/reference/youbot_kuka_params.json)."""
+    """KUKA's published youBot numbers (tests/data/youbot_kuka_params.json)."""
     return json.loads((DATA / "youbot_kuka_params.json").read_text())
 
 
 @pytest.fixture(scope="session")
 def thesis_ref() -> dict:
-    """The thesis' tables (copy of ../shared/reference/thesis_tables.json)."""
+    """The thesis' tables (tests/data/thesis_tables.json)."""
     return json.loads((DATA / "thesis_tables.json").read_text())
 
 

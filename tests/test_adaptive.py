@@ -7,9 +7,16 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
+from control.core import fastpath
 from control.core.adaptive import AdaptiveController
 from control.core.baselines import ComputedTorque, GravityCompensation, PDGravity
-from control.core.gains import design_gains, diagonal_mode_spread, spectral_radius, split_bandwidth
+from control.core.gains import (
+    design_gains,
+    diagonal_mode_spread,
+    sampled_error_matrix,
+    spectral_radius,
+    split_bandwidth,
+)
 from youbot_model import dynamics as dy
 from youbot_model.exceptions import UnknownNameError
 
@@ -17,6 +24,25 @@ from youbot_model.exceptions import UnknownNameError
 @pytest.fixture(scope="module", params=["fixed", "yaw"])
 def model(request):
     return ym.load(request.param).model
+
+
+@pytest.fixture(params=["kernel", "python"])
+def path(request, monkeypatch):
+    """The controller's spec runs on the compiled kernel and on its Python code: ``"python"``
+    switches the kernel off for the controllers built in the test (what ``YOUBOT_FASTPATH=0``
+    does at import time: ``fastpath.ext`` None, so ``fastpath.available()`` is False)."""
+    if request.param == "kernel" and not fastpath.available():
+        pytest.skip(fastpath.REASON or "no compiled kernel")
+    if request.param == "python":
+        monkeypatch.setattr(fastpath, "ext", None)
+        monkeypatch.setattr(fastpath, "REASON", "disabled by YOUBOT_FASTPATH=0")
+    return request.param
+
+
+def _on(path, ctrl):
+    """``ctrl``, after checking it runs on ``path`` (the kernel or the Python code)."""
+    assert ctrl.compiled == (path == "kernel"), (path, ctrl.compiled)
+    return ctrl
 
 
 def _state(model, seed):
@@ -30,11 +56,11 @@ def _state(model, seed):
 
 
 @pytest.mark.parametrize("structure, record", [("shared", True), ("shared", False), ("subnets", True)])
-def test_true_parameters_give_the_slotine_li_torque(model, structure, record):
+def test_true_parameters_give_the_slotine_li_torque(model, structure, record, path):
     """τ = M q̈_r + C(q, q̇) q̇_r + g + K_v r (thesis eq. 45-49) with the true weights, no friction."""
     data = model.createData()
-    ctrl = AdaptiveController(model, structure=structure, adapt=False, record_subnets=record,
-                              effort_limit=np.full(model.nv, 1e6))
+    ctrl = _on(path, AdaptiveController(model, structure=structure, adapt=False, record_subnets=record,
+                                        effort_limit=np.full(model.nv, 1e6)))  # fmt: skip
     for seed in range(20):
         q, dq, q_d, dq_d, ddq_d = _state(model, seed)
         tau = ctrl.torque(q, dq, q_d, dq_d, ddq_d, 1e-3)
@@ -57,20 +83,21 @@ def test_true_parameters_give_the_slotine_li_torque(model, structure, record):
         assert np.allclose(sub["gravity"], g, atol=1e-11)
 
 
-def test_nominal_friction_is_the_thesis_friction_basis():
+def test_nominal_friction_is_the_thesis_friction_basis(path):
     model = ym.load().model
-    ctrl = AdaptiveController(model, adapt=False, friction_init="nominal", effort_limit=np.full(5, 1e6))
+    ctrl = _on(path, AdaptiveController(model, adapt=False, friction_init="nominal",
+                                        effort_limit=np.full(5, 1e6)))  # fmt: skip
     q, dq, q_d, dq_d, ddq_d = _state(model, 3)
     ctrl.torque(q, dq, q_d, dq_d, ddq_d, 1e-3)
     expected = model.damping * dq_d + model.friction * np.tanh(dq_d / ctrl.options.coulomb_width)
     assert np.allclose(ctrl.info.subnets["friction"], expected, atol=1e-14)
 
 
-def test_update_is_gamma_phi_r_with_e_modification():
+def test_update_is_gamma_phi_r_with_e_modification(path):
     """One step of thesis eq. 57 + App. B by hand: Ŵ⁺ = Ŵ + T Γ (Yᵀ r − κ‖r‖Ŵ)."""
     model = ym.load().model
     data = model.createData()
-    ctrl = AdaptiveController(model, kappa=0.3, projection=None, effort_limit=np.full(5, 1e6))
+    ctrl = _on(path, AdaptiveController(model, kappa=0.3, projection=None, effort_limit=np.full(5, 1e6)))
     w0 = ctrl.weights_vector.copy()
     q, dq, q_d, dq_d, ddq_d = _state(model, 5)
     ctrl.torque(q, dq, q_d, dq_d, ddq_d, 2e-3)
@@ -84,9 +111,9 @@ def test_update_is_gamma_phi_r_with_e_modification():
     assert np.allclose(ctrl.weights_vector, expected, rtol=1e-12, atol=1e-15)
 
 
-def test_saturation_respected_and_no_windup():
+def test_saturation_respected_and_no_windup(path):
     model = ym.load().model
-    ctrl = AdaptiveController(model)
+    ctrl = _on(path, AdaptiveController(model))
     q, dq, _, dq_d, ddq_d = _state(model, 7)
     w0 = ctrl.weights_vector.copy()
     tau = ctrl.torque(q, dq, q + 0.5, dq_d, ddq_d, 1e-3)  # huge error: every joint saturates
@@ -95,9 +122,9 @@ def test_saturation_respected_and_no_windup():
     assert np.array_equal(ctrl.weights_vector, w0)  # saturated joints do not adapt
 
 
-def test_projection_keeps_weights_in_their_box():
+def test_projection_keeps_weights_in_their_box(path):
     model = ym.load().model
-    ctrl = AdaptiveController(model, gamma=1e9, gamma_friction=1e9, effort_limit=np.full(5, 1e9))
+    ctrl = _on(path, AdaptiveController(model, gamma=1e9, gamma_friction=1e9, effort_limit=np.full(5, 1e9)))
     q, dq, q_d, dq_d, ddq_d = _state(model, 8)
     for _ in range(5):
         ctrl.torque(q, dq, q_d, dq_d, ddq_d, 1e-3)
@@ -121,9 +148,9 @@ def test_perturbed_and_zero_initial_weights():
     dict(q=np.zeros(4)), dict(dq=np.full(5, np.nan)), dict(q_d=np.array([0, 0, np.inf, 0, 0])),
     dict(dt=-1e-3), dict(dt=1000.0), dict(dt=float("nan")),
 ])
-def test_bad_inputs_raise_and_never_return_a_torque(bad):
+def test_bad_inputs_raise_and_never_return_a_torque(bad, path):
     model = ym.load().model
-    ctrl = AdaptiveController(model)
+    ctrl = _on(path, AdaptiveController(model))
     args = dict(q=ym.pose("capture_start", model), dq=np.zeros(5), q_d=ym.pose("capture_start", model),
                 dq_d=np.zeros(5), ddq_d=np.zeros(5), dt=1e-3)
     args.update(bad)
@@ -147,24 +174,86 @@ def test_unknown_options_are_refused():
 
 
 def test_gain_split_gives_the_requested_poles():
+    """λ + k = 2ζω, λk = ω² (thesis eqs. 43, 49): λ and k are the two roots of
+    s² + 2ζω s + ω², λ the slow one (the filter r = Λe + ė), k the fast one, each checked
+    against the polynomial's own root (distinct for ζ > 1: a swap shows)."""
+    w = 100.0
     for zeta in (1.0, 1.5, 3.0):
-        lam, k = split_bandwidth(100.0, zeta)
-        poles = np.roots([1.0, lam + k, lam * k])
-        assert np.allclose(sorted(poles.real), sorted(np.roots([1, 2 * zeta * 100, 100**2]).real))
+        lam, k = split_bandwidth(w, zeta)
+        poles = np.roots([1.0, 2 * zeta * w, w * w])  # real and negative for ζ >= 1
+        assert np.allclose(poles.imag, 0.0) and np.all(poles.real < 0)
+        slow, fast = sorted(-poles.real)
+        assert lam == pytest.approx(slow, rel=1e-6) and k == pytest.approx(fast, rel=1e-6)
+        assert lam + k == pytest.approx(2 * zeta * w) and lam * k == pytest.approx(w * w)
+    lam, k = split_bandwidth(w, 3.0)
+    assert k > 30 * lam  # ζ = 3: the two are far apart (ω(3 ∓ √8) = 17.2 and 582.8 rad/s)
+
+
+def test_controller_uses_lambda_in_r_and_k_in_the_feedback(path):
+    """With ζ = 3 (λ ≠ k) the controller's r is λ_slow e + ė and its feedback k_fast M r, λ and k
+    taken from the roots of s² + 2ζω s + ω² (not from the controller): τ of thesis eq. (49)."""
+    model = ym.load().model
+    data = model.createData()
+    w, zeta = 40.0, 3.0
+    slow, fast = sorted(-np.roots([1.0, 2 * zeta * w, w * w]).real)
+    ctrl = _on(path, AdaptiveController(model, bandwidth=w, zeta=zeta, adapt=False, damping_shaping=0.0,
+                                        effort_limit=np.full(5, 1e6)))  # fmt: skip
+    q, dq, q_d, dq_d, ddq_d = _state(model, 2)
+    tau = ctrl.torque(q, dq, q_d, dq_d, ddq_d, 1e-3)
+    e, de = q_d - q, dq_d - dq
+    r = slow * e + de
+    np.testing.assert_allclose(ctrl.info.r, r, rtol=1e-12, atol=1e-14)
+    M = dy.mass_matrix(model, data, q)
+    C = dy.coriolis_matrix(model, data, q, dq)
+    expected = M @ (ddq_d + slow * de) + C @ (dq_d + slow * e) + dy.gravity(model, data, q) + fast * M @ r
+    np.testing.assert_allclose(tau, expected, rtol=1e-10, atol=1e-10)
+
+
+def _zoh_closed_loop(lam, k, T, delay):
+    """The sampled error dynamics of ë = u, u = −λk e − (λ + k) ė held over T (applied at once,
+    or one period late), built from the matrix exponential of the continuous system with the
+    held input as a state (scipy.linalg.expm), not from the closed-form ZOH formulas."""
+    import scipy.linalg
+
+    A = np.zeros((3, 3))
+    A[0, 1] = 1.0  # ė
+    A[1, 2] = 1.0  # ë = u (held: u̇ = 0)
+    E = scipy.linalg.expm(A * T)
+    Phi, Gam = E[:2, :2], E[:2, 2:]
+    F = np.array([[lam * k, lam + k]])
+    if delay == 0:
+        return Phi - Gam @ F
+    return np.block([[Phi, Gam], [-F, np.zeros((1, 1))]])
 
 
 def test_sampled_loop_matches_a_simulated_double_integrator():
-    """The spectral radius predicts the decay of a ZOH-sampled mode simulated step by step."""
+    """The sampled error matrix is the exact zero-order hold of the double integrator (its matrix
+    exponential), with and without one period of delay; the spectral radius is the decay of that
+    mode step by step; and the design's margin is where stability ends."""
+    for lam, k, T in ((150.0, 150.0, 1e-3), (60.0, 400.0, 2.5e-3), (20.0, 30.0, 0.01)):
+        for delay in (0, 1):
+            A = sampled_error_matrix(lam, k, T, delay)
+            np.testing.assert_allclose(A, _zoh_closed_loop(lam, k, T, delay), rtol=1e-12, atol=1e-12)
+            rho = np.abs(np.linalg.eigvals(_zoh_closed_loop(lam, k, T, delay))).max()
+            assert spectral_radius(lam, k, T, delay) == pytest.approx(rho, rel=1e-12)
     lam, k, T = 150.0, 150.0, 1e-3
     x = np.array([1e-3, 0.0])
-    for _ in range(400):
+    for _ in range(400):  # the mode simulated step by step: u at t_k, held over the period
         u = -(lam + k) * x[1] - lam * k * x[0]
         x = np.array([x[0] + T * x[1] + T * T / 2 * u, x[1] + T * u])
+    np.testing.assert_allclose(x, np.linalg.matrix_power(_zoh_closed_loop(lam, k, T, 0), 400) @ [1e-3, 0.0],
+                               rtol=1e-9, atol=1e-18)  # fmt: skip
     rho = spectral_radius(lam, k, T)
     assert np.linalg.norm(x) <= 400 * rho**400 * 1e-3 * 10  # bounded by the predicted decay
     assert design_gains(150.0, 1.0, 1e-3).stable
     g = design_gains(150.0, 1.0, 1e-3)
     assert not design_gains(150.0 * g.gain_margin * 1.01, 1.0, 1e-3).stable
+    # the margin: the exponential's loop is stable just below it and unstable just above it
+    lam, k = split_bandwidth(150.0, 1.0)
+    for s, stable in ((0.99, True), (1.01, False)):
+        f = s * g.gain_margin
+        rho = np.abs(np.linalg.eigvals(_zoh_closed_loop(f * lam, f * k, 1e-3, 0))).max()
+        assert (rho < 1.0) == stable, (s, rho)
 
 
 def test_inertia_shaping_is_stable_where_joint_by_joint_gains_are_not():
@@ -226,6 +315,45 @@ def test_adaptation_gains_are_capped_by_the_inertia_they_act_on():
     M55 = min(pin.crba(model, data, q)[4, 4] for q in [ym.pose(n, model) for n in ym.POSES])
     assert coulomb[4] <= 150.0 * M55 / 0.01 + 1e-12
     assert 0.0 < g.capped < 1.0
+
+
+def test_inertial_adaptation_speed_cap_by_hand():
+    """The cap of the inertial gains, computed here on fresh states: weight j's adaptation rate
+    is Γ_j c_j(x), c_j = Σ_i Y_ij² / K_ii (Slotine–Li regressor Y, K_ii = k M_ii + g_i the
+    diagonal of K_v; control.core.gains.adaptation_gains).  Over 64 states of the documented
+    domain (q inside the limits, |q̇|, |q̇_r| ≤ min(v_max, 2), |q̈_r| ≤ 10) drawn with another
+    seed than the function's 32: a capped gain's fastest rate is τ_a⁻¹ within the sampling
+    spread (a factor 3 either way), an uncapped one's at most 3 τ_a⁻¹, and the uncapped gains
+    are exactly γ s²."""
+    from control.core.gains import adaptation_gains, parameter_scales
+
+    model = ym.load().model
+    data = model.createData()
+    pi = dy.parameter_vector(model)
+    gamma, k, tau_a = 2e4, 150.0, 0.01  # γ large enough that several inertial gains are capped
+    damping = 0.25 * model.damping
+    g = adaptation_gains(model, pi, gamma, 200.0, (1.0, 1.0), kv=k, adaptation_time=tau_a,
+                         damping_gain=damping)  # fmt: skip
+    s = parameter_scales(pi)
+    full = gamma * s * s
+    capped = g.inertial < full
+    assert 3 <= capped.sum() < capped.size
+    np.testing.assert_array_equal(g.inertial[~capped], full[~capped])
+    rng = np.random.default_rng(12345)
+    lo = np.clip(model.lowerPositionLimit, -np.pi, np.pi)
+    hi = np.clip(model.upperPositionLimit, -np.pi, np.pi)
+    vmax = np.minimum(model.velocityLimit, 2.0)
+    c = np.zeros(pi.size)
+    for _ in range(64):
+        q = rng.uniform(lo, hi)
+        dq, dq_r = rng.uniform(-vmax, vmax, (2, model.nv))
+        ddq_r = rng.uniform(-10.0, 10.0, model.nv)
+        K = k * np.diag(dy.mass_matrix(model, data, q)) + damping  # M with the armature, as K_v has it
+        Y = dy.slotine_li_regressor(model, data, q, dq, dq_r, ddq_r)
+        c = np.maximum(c, (Y * Y / K[:, None]).sum(axis=0))
+    rate = g.inertial * c * tau_a  # the fastest rate found, in units of 1/τ_a
+    assert np.all(rate[capped] > 1 / 3) and np.all(rate[capped] < 3.0), rate[capped]
+    assert np.all(rate[~capped] < 3.0), rate[~capped].max()
 
 
 def test_joint_by_joint_shaping_is_selectable_and_checked():

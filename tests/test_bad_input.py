@@ -1,4 +1,4 @@
-"""Every tool refuses a user's mistake with exit status 2 and one line on stderr (issue 9).
+"""Every tool refuses a user's mistake with exit status 2 and one line on stderr.
 
 Each case runs the tool's script in this process (``runpy``, with ``sys.argv`` set), the way
 ``python tools/X.py ARGS`` runs it, so an uncaught exception — a traceback for the user — fails
@@ -78,7 +78,7 @@ def _run(tool: str, argv: list[str], monkeypatch) -> int:
     with pytest.raises(SystemExit) as exit_info:
         runpy.run_path(str(TOOLS / tool), run_name="__main__")
     code = exit_info.value.code
-    return 0 if code is None else code
+    return 0 if code is None else int(code)
 
 
 @pytest.mark.parametrize(("tool", "argv", "fragment"), CASES, ids=[f"{c[0]}:{' '.join(c[1])}" for c in CASES])
@@ -434,3 +434,163 @@ def test_bench_budget_estimate_is_linear_in_its_options():
 @pytest.mark.parametrize("states", ["1000000000", "100001", "0"])
 def test_validate_states_is_bounded(states, capsys):
     _refused(capsys, f"expected an integer in 1..100000, got '{states}'", "validate", "--states", states)
+
+
+# ------------------------------------------------------------------ up-front budgets (simulate, sweep)
+
+
+def test_simulate_refuses_a_log_over_the_memory_budget_before_the_run(capsys):
+    # 86400 s at 1 kHz used to allocate ~60 GB of log; now one line with the estimate and the budget
+    err = _refused(capsys, "about 60.3 GB of memory, more than the 2 GB memory budget", "simulate", "frantic",
+                   "--duration", "86400")  # fmt: skip
+    assert "--force" in err[0] and "86400 s at period 0.001 s" in err[0]
+
+
+def test_the_log_size_estimate_matches_a_real_log_and_force_passes_the_budget(monkeypatch, capsys):
+    import math
+
+    import numpy as np
+
+    import youbot_model as ym
+    from control.experiments import scenarios
+    from control.sim.budget import log_bytes
+
+    for name, robot, nv, controller in (("frantic", None, 5, None), ("frantic", "panda", 7, None),
+                                        ("hold", None, 5, "thesis-fln")):  # fmt: skip
+        kw = {"robot": robot} if robot else {}
+        res = scenarios.run_scenario(name, duration=0.5 if controller else 0.2, controller=controller, **kw)
+        n, (m, p) = len(res.log["t"]), res.log["weights"].shape
+        held = sum(v.nbytes for v in res.log.values() if isinstance(v, np.ndarray))
+        assert p > 0 and m == math.ceil(n / 50)  # the weights are logged every 50 periods
+        # the measured constants, the logged weights and their times included
+        assert log_bytes(n, nv, p, m) == pytest.approx(held, rel=0.05), (name, robot, controller)
+    assert p == 5275  # the thesis' FLN controller's weights: 766 kB held, 349 kB without them
+    with pytest.raises(ym.OptionError, match=r"about 1\.38 MB of memory, more than the 1 MB memory budget"):
+        scenarios.run_scenario("hold", duration=2.0, memory_budget=1e6)  # 2002 x 688 B (no weights)
+    # 502 rows x 688 B + 11 weight vectors x 5276 x 8 B = 809,664 B (it was 349 kB, admitted)
+    with pytest.raises(ym.OptionError, match=r"5 joints and 5275 weights .* about 810 kB of memory, more"):
+        scenarios.run_scenario("hold", duration=0.5, controller="thesis-fln", memory_budget=5e5)
+    assert scenarios.run_scenario("hold", duration=0.01, memory_budget=math.inf).metrics["stable"]
+    seen = {}
+    monkeypatch.setattr(scenarios, "run_scenario", lambda *a, **kw: seen.update(kw) or (_ for _ in ()).throw(
+        ym.OptionError("stop here")))  # fmt: skip
+    _refused(capsys, "stop here", "simulate", "frantic", "--duration", "86400", "--force")
+    assert seen["memory_budget"] == math.inf and seen["duration"] == 86400.0
+
+
+def test_sweep_refuses_a_huge_design_before_building_it(monkeypatch, capsys):
+    from control.experiments.sweep import design
+
+    class NotBuilt:
+        def __init__(self, *a, **kw):
+            raise AssertionError("a run of the design was built")
+
+    monkeypatch.setattr(design, "RunSpec", NotBuilt)  # `--sample 1e9 --dry-run` used to hang building
+    _refused(capsys, "--sample 1000000000: 1e+09 runs, more than the budget of 100000 runs (--force goes "
+             "past it)", "sweep", "--sample", "1000000000", "--dry-run")  # fmt: skip
+    _refused(capsys, "the grid: 4e+09 runs, more than the budget of 100000 runs", "sweep", "--bandwidth",
+             "5:2000:1000000000", "--dry-run")  # fmt: skip
+    # the time: 2 gains x 100 bandwidths x 2 periods, 1e4 s each at 1 and 2.5 ms
+    err = _refused(capsys, "the grid: 400 runs of duration 10000 s are estimated at", "sweep", "--bandwidth",
+                   "5:2000:100", "--duration", "10000", "--dry-run")  # fmt: skip
+    assert "of run time (one CPU), more than the 24 h budget (--force goes past it)" in err[0]
+
+
+def test_a_grid_count_of_hundreds_of_digits_is_one_line_not_an_overflow(capsys):
+    from control.experiments.sweep import design as d
+    from youbot_model.budget import check_memory, format_count
+    from youbot_model.exceptions import OptionError
+
+    huge = "9" * 400  # `--bandwidth 5:2000:<400 digits>` used to end in "OverflowError: int too large"
+    err = _refused(capsys, "bandwidth_rad_s: expected a count N of at most 1000000000 in LO:HI:N, got N = "
+                   "1e+400", "sweep", "--bandwidth", f"5:2000:{huge}", "--dry-run")  # fmt: skip
+    assert huge not in err[0]
+    _refused(capsys, "got N = 1000000001", "sweep", "--bandwidth", "5:2000:1000000001", "--dry-run")
+    # the budget's message of a design built in code, not parsed (2 gains x 10**400 x 2 periods)
+    with pytest.raises(OptionError, match=r"the grid: 4e\+400 runs, more than the budget of 100000 runs"):
+        d.check_design({"bandwidth_rad_s": d.Span(5.0, 2000.0, 10**400)})
+    # the shared count format, by hand: exact below the bound, else 3 significant digits
+    assert [format_count(n) for n in (0, 12, 10**15 - 1, 10**15, 4 * 10**9 + 1, 10**400)] == [
+        "0", "12", "999999999999999", "1e+15", "4000000001", "1e+400"]  # fmt: skip
+    assert format_count(-25 * 10**4999) == "-2.5e+5000"  # past str()'s 4300 digits too
+    assert format_count(4 * 10**9, exact_below=1e6) == "4e+09" and format_count(float("inf")) == "inf"
+    with pytest.raises(OptionError, match=r"1e\+400 × 1 kB is about inf B of memory"):  # not an OverflowError
+        check_memory(10**400, 1000.0, "a count of 400 digits")
+
+
+def test_sweep_design_size_and_time_by_hand_and_force_goes_past(capsys):
+    import numpy as np
+
+    from control.experiments.sweep import design as d
+
+    axes = {"gains": ("inertia", "diagonal"), "bandwidth_rad_s": d.Span(10.0, 100.0, 3),
+            "period_s": (1e-3, 2e-3)}
+    assert d.design_size(axes) == 2 * 3 * 2 == len(d.grid(axes))
+    assert d.design_size(axes, sample=7) == 7
+    by_hand = 12 * (d.RUN_COST_S + 2.0 * (1000 + 500) / 2 * d.STEP_COST_S)
+    assert d.estimated_seconds(axes, duration_s=2.0) == pytest.approx(by_hand)
+    log_uniform = {"period_s": d.Span(1e-3, 1e-2, 0, log=True)}  # E[1/T] = (1/lo - 1/hi) / ln(hi/lo)
+    assert d.estimated_seconds(log_uniform, sample=1, duration_s=1.0) == pytest.approx(
+        d.RUN_COST_S + 900 / np.log(10) * d.STEP_COST_S)
+    d.check_design({"bandwidth_rad_s": d.Span(5.0, 2000.0, 10**9)}, force=True)  # no error: forced
+    code, out, err = _youbot(capsys, "sweep", "--bandwidth", "5:2000:100", "--duration", "10000", "--dry-run",
+                             "--force")  # fmt: skip
+    assert code == 0 and out.startswith("400 runs") and not err
+
+
+@pytest.mark.parametrize("states", ["1000000000", "100001", "0"])
+def test_identify_states_is_bounded_as_validate_states(states, capsys, tmp_path):
+    # --states used to take any positive integer (1e9 random states: hours of model checks)
+    _refused(capsys, f"argument --states: expected an integer in 1..100000, got '{states}'", "identify",
+             str(tmp_path / "log.npz"), "--states", states)  # fmt: skip
+
+
+def test_identify_and_validate_share_one_states_converter():
+    import argparse
+
+    import control.apps.identify as identify
+    import control.apps.validate as validate
+    from control.apps import parser
+
+    # one public converter (identify used to define its own copy of validate's private one)
+    assert identify.state_count is validate.state_count is parser.state_count
+    assert not hasattr(identify, "_STATES") and not hasattr(validate, "_STATES")
+    assert validate.MAX_STATES == parser.MAX_STATES == 100_000
+    assert parser.state_count("100000") == 100_000 and parser.state_count("1") == 1
+    for bad in ("0", "100001", "1.5", "x"):
+        message = f"expected an integer in 1..100000, got '{bad}'$"
+        with pytest.raises(argparse.ArgumentTypeError, match=message):
+            parser.state_count(bad)
+
+
+def test_identify_help_and_docs_say_both_things_force_does(capsys):
+    from pathlib import Path
+
+    code, out, _ = _youbot(capsys, "identify", "--help")
+    text = " ".join(out.split())
+    assert code == 0
+    assert "--force does two things here: a failed check of the recording" in text
+    assert "becomes a warning" in text and "goes past the 2 GB memory budget" in text
+    assert "memory budget (about 430 s; --force goes past it)" in text  # on --duration itself
+    docs = (Path(__file__).resolve().parents[1] / "docs" / "commands.md").read_text(encoding="utf-8")
+    section = " ".join(docs.split("\n## identify\n", 1)[1].split("\n## ", 1)[0].split())
+    assert "`--force` does two things here" in section and "goes past the 2 GB memory budget" in section
+
+
+def test_identify_synthesize_duration_is_held_to_the_memory_budget(tmp_path, capsys, monkeypatch):
+    import control.apps.identify as app
+    from youbot_model.exceptions import OptionError
+
+    out = tmp_path / "syn"
+    _refused(capsys, "--duration 1e+09 s of synthetic data at 1 kHz (samples): 1000000000000 × 4.6 kB is "
+             "about", "identify", "--synthesize", str(out), "--duration", "1e9")  # fmt: skip
+    syn = ("identify", "--synthesize", str(out), "--duration")
+    _refused(capsys, "more than the 2 GB memory budget", *syn, "500")
+    assert not out.exists()  # refused before anything was written
+
+    def reached(*args, **kwargs):
+        raise OptionError("synthesize reached")
+
+    monkeypatch.setattr(app, "synthesize", reached)
+    _refused(capsys, "synthesize reached", *syn, "500", "--force")
+    _refused(capsys, "synthesize reached", *syn, "400")

@@ -20,7 +20,9 @@ KEYS = ("control_step_us_median", "control_step_us_p99", "reference_step_us_medi
         "mobile_control_step_us_median", "mobile_control_step_us_p99", "mobile_reference_step_us_median",
         "mobile_speedup_vs_reference", "mobile_regressor_us_median", "kinematics_us_median",
         "reference_kinematics_us_median", "plant_step_pinocchio_us_median", "plant_step_mujoco_us_median",
-        "reference_plant_step_us_median")  # fmt: skip
+        "reference_plant_step_us_median", "control_step_thesis_fln_us_median",
+        "torque_thesis_fln_us_median", "thesis_fln_step_ratio", "thesis_fln_torque_ratio",
+        "mobile_control_step_thesis_fln_us_median")  # fmt: skip
 
 
 def test_quick_benchmark_writes_the_json_keys(tmp_path, capsys):
@@ -44,6 +46,7 @@ def test_quick_benchmark_writes_the_json_keys(tmp_path, capsys):
     assert {"python", "numpy", "pinocchio", "mujoco"} <= set(machine["versions"])
     text = capsys.readouterr().out
     assert "machine:" in text and "closed loop: frantic" in text and "NOT a measurement" in text
+    assert "thesis-fln (functional-link network, numpy)" in text  # its row beside the regressor law's
 
 
 def test_bad_arguments_exit_with_status_2(capsys):

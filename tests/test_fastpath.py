@@ -65,14 +65,14 @@ def test_adaptive_kernel_matches_python(base, structure, record):
     fast, slow = AdaptiveController(m, **kw), AdaptiveController(m, fast=False, **kw)
     assert fast.compiled and not slow.compiled
     rng = np.random.default_rng(7)
-    saturated_steps = 0
+    saturated = []
     states = [*_states(rng, m.nv, 30, scale=30.0), *_states(rng, m.nv, 30, scale=0.3)]
     for q, dq, q_d, dq_d, ddq_d in states:  # the large errors saturate, the small ones do not
         dt = float(rng.uniform(5e-4, 2.5e-3))
         t1, t2 = fast.torque(q, dq, q_d, dq_d, ddq_d, dt), slow.torque(q, dq, q_d, dq_d, ddq_d, dt)
         np.testing.assert_allclose(t1, t2, rtol=1e-11, atol=1e-11)
         a, b = fast.info, slow.info
-        saturated_steps += bool(b.saturated.any())
+        saturated.append(bool(b.saturated.any()))
         for x, y in zip(a[:5], b[:5], strict=True):
             np.testing.assert_allclose(x, y, rtol=1e-11, atol=1e-11)
         np.testing.assert_array_equal(a.saturated, b.saturated)
@@ -83,8 +83,10 @@ def test_adaptive_kernel_matches_python(base, structure, record):
             assert a.subnets is None
         np.testing.assert_allclose(fast.weights_vector, slow.weights_vector, rtol=1e-11, atol=1e-13)
     assert np.abs(fast.weights_vector - fast.initial_weights).max() > 1e-6  # the weights did move
-    # the comparison covered saturated steps (the saturation branch) and unsaturated ones
-    assert 0 < saturated_steps < 60, saturated_steps
+    # the comparison covered saturated steps (the saturation branch) and unsaturated ones: every
+    # large error (the first 30 states) saturates, not every small one does
+    large, small = sum(saturated[:30]), sum(saturated[30:])
+    assert large == 30 and small < 30, (large, small)
 
 
 def test_adaptive_kernel_saturates_and_freezes_like_python():

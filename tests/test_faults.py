@@ -2,7 +2,8 @@
 the sampled-loop norms agree with the continuous analysis, the a-priori criterion picks the
 primary matrix's bandwidth from the delayed loop's margin, a short primary matrix run fresh here
 (7 s, its bounds recomputed by the tool for that duration) keeps every row within its bound with
-no non-finite or over-limit torque and counts the injected events exactly, the noise bound is
+no non-finite or over-limit torque and counts the injected events exactly, every fault kind run
+fresh on both plants (2.5 s or 7 s) has the outcome docs/results/faults.json documents, the noise bound is
 not below the decoupled one computed here from the one-mode loop, and the summary and
 docs/results/faults.md are what ``youbot faults`` renders from the committed docs/results/faults.json."""
 
@@ -188,6 +189,67 @@ def test_short_matrix_counts_the_injected_events(matrix):
     limit = matrix["limit"]  # one event per period whose reference the governor changed (from the log)
     assert limit["safety_reference_clamp"] == limit["governed_reference_samples"] > 0
     assert matrix["push"]["passed"], matrix["push"]["failures"]
+
+
+#: The fault kinds the short matrix above does not run on the Pinocchio plant; with every fault
+#: on MuJoCo they complete a fresh short run of the whole primary matrix on both plants.
+REST_FAULTS = [n for n in F.FAULTS if n not in SHORT_FAULTS]
+#: The faults that act from the start or at every period (noise, drop, delay, jitter, friction)
+#: run 2.5 s; those injected later (payload, push at 5 s; limit ramp 3-7 s; nan, range at 3 s
+#: and 6 s; nan-raise stops at 3 s) run SHORT.
+EARLY = 2.5
+EARLY_FAULTS = ["noise", "drop", "delay", "jitter", "friction"]
+
+
+@pytest.fixture(scope="module")
+def fresh_rows(matrix):
+    """Every fault × plant of the primary matrix run fresh (the rows of the ``matrix`` fixture
+    plus the rest on Pinocchio, all on MuJoCo), each row's bound derived by the tool for its own
+    run (e_ref of the same plant's fault-free run of the same duration)."""
+    crit = F.a_priori(F.get_matrix("primary"), 0, list(F.FAULTS))
+    rows = {}
+    for plant, names in (("pinocchio", REST_FAULTS), ("mujoco", list(F.FAULTS))):
+        early = [n for n in names if n in EARLY_FAULTS]
+        late = [n for n in names if n not in EARLY_FAULTS]
+        for group, duration in ((early, EARLY), (late, SHORT)):
+            for r in F.run_matrix(group, [plant], duration=duration, criterion=crit):
+                rows[(plant, r["fault"])] = r | {"run_for_s": duration}
+    for n, r in matrix.items():
+        rows[("pinocchio", n)] = r | {"run_for_s": SHORT}
+    return rows
+
+
+@pytest.mark.parametrize("plant", list(F.PLANTS))
+def test_every_fault_on_both_plants_run_fresh_has_its_documented_outcome(fresh_rows, doc, plant):
+    """Each fault kind on each plant, run here (not read back from docs/results/faults.json): its
+    outcome (stable / safe-hold / raised, from the log and the SafeController) is the one the
+    fault expects and the one the committed 10 s primary matrix documents for that plant, the row
+    passes its fresh bound and event counts, no torque is non-finite or over its limit, no joint
+    beyond its position limit, and the SafeController clamped no torque (the headroom)."""
+    documented = {(r["plant"], r["fault"]): r for r in _matrix_of(doc, "primary")["runs"]}
+    assert set(F.FAULTS) <= {f for p, f in documented if p == plant}
+    for name, fault in F.FAULTS.items():
+        r, d = fresh_rows[(plant, name)], documented[(plant, name)]
+        assert r["plant"] == plant, name
+        assert name in EARLY_FAULTS or r["run_for_s"] == SHORT, name  # a late fault's run covers it
+        if r["outcome"] != "raised":  # the logged time (jitter: the sampled periods end within 1 ms)
+            assert r["duration_s"] == pytest.approx(r["run_for_s"], abs=2 * T), name
+        assert r["outcome"] == fault.expect == d["outcome"], (name, r["outcome"], d["outcome"])
+        assert r["passed"] == d["passed"] is True, (name, r["failures"])
+        assert r["non_finite_torques"] == 0 and r["torque_limit_violations"] == 0, name
+        assert r["position_limit_violations"] == 0, name
+        if r["outcome"] != "raised":
+            assert (r["measured"] <= r["bound"]) if fault.bound is not None else (r["bound"] is None), name
+            assert r.get("safety_torque_clamp", 0) == 0, name
+            for key, n in r["expected_events"].items():  # the injected events, counted exactly
+                assert r.get(key, r.get(f"safety_{key}")) == n, (name, key)
+        else:
+            assert (r["raised_kind"], r["raised_joint"]) == ("non_finite_sample", 1), name
+            assert r["raised_t_s"] == pytest.approx(3.0), name
+    safe_hold = {n for n, f in F.FAULTS.items() if f.expect == "safe-hold"}
+    assert safe_hold == {"nan", "range"}  # the two faults whose sample the SafeController refuses
+    for name in safe_hold:
+        assert fresh_rows[(plant, name)]["safety_hold"] == 2, name
 
 
 def test_push_bound_is_the_static_deflection(matrix, robot):
@@ -495,7 +557,6 @@ def test_an_interrupted_faults_run_leaves_the_previous_outputs(tmp_path, monkeyp
         raise KeyboardInterrupt
 
     monkeypatch.setattr(faults_app, "a_priori", interrupted)
-    with pytest.raises(KeyboardInterrupt):
-        youbot(["faults", "--out", str(out), "--fault", "none"])
+    assert youbot(["faults", "--out", str(out), "--fault", "none"]) == 130  # interrupted: 128 + SIGINT
     assert {p.name: p.read_text() for p in out.iterdir()} == old  # never a new events.log beside an old json
     assert sorted(p.name for p in tmp_path.iterdir()) == ["faults"]  # no temporary left

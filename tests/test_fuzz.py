@@ -1,4 +1,4 @@
-"""Property-based fuzz tests (hypothesis), issue 9 part 4: at least 10,000 cases per property.
+"""Property-based fuzz tests (hypothesis): at least 10,000 cases per property.
 
 Each property draws ``FUZZ_CASES`` cases (environment ``YOUBOT_FUZZ_EXAMPLES``, default 10,000)
 in hypothesis examples of ``batch`` cases each, counts the cases it actually checked and fails

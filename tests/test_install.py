@@ -21,19 +21,45 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_wheel_installs_and_loads_from_another_directory(tmp_path):
-    wheels = tmp_path / "wheels"
-    subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet", "-w", str(wheels), str(ROOT)],
-        check=True, env={**os.environ, "YOUBOT_BUILD_EXTENSION": "1"},  # a failed compilation fails here
-    )  # fmt: skip
+def _build_wheel(pip: list[str], src: Path, wheels: Path) -> Path:
+    """Build the package's wheel from ``src`` with ``pip`` (a failed compilation fails here)."""
+    subprocess.run([*pip, "wheel", "--no-deps", "--quiet", "-w", str(wheels), str(src)], check=True,
+                   env={**os.environ, "YOUBOT_BUILD_EXTENSION": "1"})  # fmt: skip
     (wheel,) = wheels.glob("youbot_adaptive-*.whl")
+    return wheel
+
+
+def _check_installed(venv: Path, elsewhere: Path) -> None:
+    """The wheel installed in ``venv`` runs from ``elsewhere``: it finds its URDFs inside the
+    installation, its compiled kernels load there, and its console script has every command."""
+    out = subprocess.run(
+        [str(venv / "bin" / "python"), "-c",
+         "import youbot_model as ym; r = ym.load(); print(ym.urdf_path()); print(r.model.nq); "
+         "from control.core import fastpath; import control; print(fastpath.available()); "
+         "print(control.__file__)"],
+        cwd=elsewhere, check=True, capture_output=True, text=True,
+    ).stdout.split()  # fmt: skip
+    assert out[1] == "5"
+    assert out[2] == "True"  # the compiled kernels came with the wheel and load from the installed package
+    assert Path(out[3]).is_relative_to(venv), out[3]
+    assert Path(out[0]).is_file()
+    assert Path(out[0]).is_relative_to(venv), out[0]
+    from control.apps.cli import COMMANDS
+
+    usage = subprocess.run([str(venv / "bin" / "youbot"), "--help"], cwd=elsewhere, check=True,
+                           capture_output=True, text=True).stdout  # fmt: skip
+    listed = {line.split()[0] for line in usage.splitlines() if line.startswith("    ") and line.split()}
+    assert {c.NAME for c in COMMANDS} <= listed, sorted({c.NAME for c in COMMANDS} - listed)
+
+
+def _install_here(tmp_path: Path) -> None:
+    """The wheel built by this environment, installed (no dependencies) in a fresh environment
+    that sees this environment's third-party packages through a plain path entry (which does
+    not run this environment's editable-install hook), so only the wheel provides the package."""
+    wheel = _build_wheel([sys.executable, "-m", "pip"], ROOT, tmp_path / "wheels")
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     py = venv / "bin" / "python"
-    # The fresh environment sees this environment's third-party packages through a plain path
-    # entry (which does not run this environment's editable-install hook), so only the wheel
-    # provides youbot_model.
     site = subprocess.run(
         [str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
         check=True, capture_output=True, text=True,
@@ -43,26 +69,7 @@ def test_wheel_installs_and_loads_from_another_directory(tmp_path):
     subprocess.run([str(py), "-m", "pip", "install", "--no-deps", "--quiet", str(wheel)], check=True)
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
-    out = subprocess.run(
-        [str(py), "-c",
-         "import youbot_model as ym; r = ym.load(); print(ym.urdf_path()); print(r.model.nq); "
-         "from control.core import fastpath; import control; print(fastpath.available()); "
-         "print(control.__file__)"],
-        cwd=elsewhere, check=True, capture_output=True, text=True,
-    ).stdout.split()
-    assert out[1] == "5"
-    # the compiled kernels came with the wheel and load from the installed package
-    assert out[2] == "True"
-    assert Path(out[3]).is_relative_to(venv), out[3]
-    assert Path(out[0]).is_file()
-    assert Path(out[0]).is_relative_to(venv), out[0]
-    # the wheel ships the console script with every command of the table
-    from control.apps.cli import COMMANDS
-
-    usage = subprocess.run([str(venv / "bin" / "youbot"), "--help"], cwd=elsewhere, check=True,
-                           capture_output=True, text=True).stdout  # fmt: skip
-    listed = {line.split()[0] for line in usage.splitlines() if line.startswith("    ") and line.split()}
-    assert {c.NAME for c in COMMANDS} <= listed, sorted({c.NAME for c in COMMANDS} - listed)
+    _check_installed(venv, elsewhere)
 
 
 # ------------------------------------------------------------------------- any Pinocchio
@@ -141,11 +148,22 @@ def _final_error(stdout: str) -> float:
     return float(value)
 
 
+def _offline(tmp_path: Path, why: str) -> None:
+    """Without the package registry: the wheel of this environment, installed and checked
+    (:func:`_install_here`), then the other release's part skipped with ``why``."""
+    here = tmp_path / "here"
+    here.mkdir()
+    _install_here(here)
+    pytest.skip(f"{why}; the wheel built here installed and ran (no other Pinocchio release)")
+
+
 @pytest.mark.slow
-def test_installs_beside_another_pinocchio_release(tmp_path, record_property):
+def test_installs_as_a_wheel_beside_another_pinocchio_release(tmp_path, record_property):
     """Build the wheel in a fresh environment whose Pinocchio is another release than this
     environment's (3.9.0 beside 4.x, 4.1.0 beside 3.x, from the package registry), install it
-    with its dependencies, and run the README's own loop there.
+    with its dependencies, check the installed package (:func:`_check_installed`: its URDFs,
+    kernels and console script come from the installation) and run the README's own loop there.
+    Without the registry, the wheel built in this environment is installed and checked instead.
 
     The wheel is built by that environment's pip with pip's default isolated build, the way a
     user installs the package: the kernels must come out compiled against that environment's
@@ -164,10 +182,10 @@ def test_installs_beside_another_pinocchio_release(tmp_path, record_property):
         probe = subprocess.run([*pip, "index", "versions", "pin"], capture_output=True, text=True,
                                timeout=120)  # fmt: skip
     except subprocess.TimeoutExpired:
-        pytest.skip("the package registry did not answer `pip index versions pin` within 120 s")
+        _offline(tmp_path, "the package registry did not answer `pip index versions pin` within 120 s")
     if probe.returncode != 0 or other not in probe.stdout:
-        pytest.skip(f"the package registry cannot be reached or has no pin {other}: "
-                    f"{(probe.stderr or probe.stdout).strip()[-300:]}")  # fmt: skip
+        _offline(tmp_path, f"the package registry cannot be reached or has no pin {other}: "
+                           f"{(probe.stderr or probe.stdout).strip()[-300:]}")  # fmt: skip
     subprocess.run([*pip, "install", "--quiet", f"pin=={other}", *extras], check=True)
     # a copy of the sources (the build writes build/ and *.egg-info into its tree)
     src = tmp_path / "src"
@@ -175,13 +193,11 @@ def test_installs_beside_another_pinocchio_release(tmp_path, record_property):
     shutil.copytree(ROOT / "src", src / "src", ignore=ignore)
     for name in ("pyproject.toml", "setup.py", "README.md"):
         shutil.copy2(ROOT / name, src / name)
-    wheels = tmp_path / "wheels"
-    subprocess.run([*pip, "wheel", "--no-deps", "--quiet", "-w", str(wheels), str(src)], check=True,
-                   env={**os.environ, "YOUBOT_BUILD_EXTENSION": "1"})  # fmt: skip
-    (wheel,) = wheels.glob("youbot_adaptive-*.whl")
+    wheel = _build_wheel(pip, src, tmp_path / "wheels")
     subprocess.run([*pip, "install", "--quiet", str(wheel)], check=True)  # with its dependencies
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
+    _check_installed(venv, elsewhere)
     script = elsewhere / "own_loop.py"
     script.write_text(_own_loop())
     info = subprocess.run(

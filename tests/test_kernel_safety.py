@@ -871,7 +871,9 @@ def _gcc_file(name: str) -> str | None:
     return path if os.path.isabs(path) and os.path.exists(path) else None
 
 
-# setup.py's extension with the sanitizer's compile and link arguments, built into a directory.
+# setup.py's extension with the sanitizer's compile and link arguments, built into a directory:
+# -O1 (the level the sanitizer's documentation suggests) and -g1 (line tables: enough for the
+# reports' file:line, and much cheaper to compile than full debug information).
 # EIGEN_MALLOC_ALREADY_ALIGNED=1: under -fsanitize=address Eigen switches to its hand-made
 # aligned allocator (it stores the malloc pointer in front of each block), while the
 # uninstrumented libpinocchio_default allocates with plain malloc; without the define the two
@@ -883,7 +885,7 @@ import setuptools
 lib, tmp = sys.argv[1], sys.argv[2]
 sys.argv = ["setup.py", "build_ext", "--build-lib", lib, "--build-temp", tmp]
 _setup = setuptools.setup
-ASAN = ["-g", "-fsanitize=address", "-fno-omit-frame-pointer", "-DEIGEN_MALLOC_ALREADY_ALIGNED=1"]
+ASAN = ["-O1", "-g1", "-fsanitize=address", "-fno-omit-frame-pointer", "-DEIGEN_MALLOC_ALREADY_ALIGNED=1"]
 def setup(**kw):
     for e in kw.get("ext_modules", []):
         e.extra_compile_args = [*e.extra_compile_args, *ASAN]

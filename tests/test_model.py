@@ -1,6 +1,6 @@
 """The youBot description: variants, published numbers, conventions, two independent parsers.
 
-References: the published KUKA numbers (tests/data, a copy of ../shared/reference), yourdfpy (an
+References: the published KUKA numbers (the copies in tests/data), yourdfpy (an
 independent URDF parser and forward kinematics) and MuJoCo (an independent dynamics engine).
 """
 

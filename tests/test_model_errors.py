@@ -206,3 +206,52 @@ def test_yaml_exponents_without_a_dot_are_numbers(tmp_path):
             np.testing.assert_allclose(a.toDynamicParameters(), b.toDynamicParameters(), rtol=0, atol=1e-15)
         mine_xyz, kuka_xyz = ([p.translation for p in m.jointPlacements] for m in (mine, kuka))
         np.testing.assert_allclose(mine_xyz, kuka_xyz, rtol=0, atol=1e-15)
+
+
+def _ur5_with(tmp_path: Path, old: str, new: str) -> Path:
+    """The UR5's URDF with the first ``old`` (in the elbow's <limit> or the upper arm's <mass>)
+    replaced by ``new``; the meshes are not needed (dynamics only)."""
+    text = (ym.example_robots_dir() / "ur_description" / "urdf" / "ur5_robot.urdf").read_text()
+    assert text.count(old) == 1, old
+    path = tmp_path / "ur5_edited.urdf"
+    path.write_text(text.replace(old, new))
+    return path
+
+
+_ELBOW = '<limit effort="150.0" lower="-3.14159265359" upper="3.14159265359" velocity="3.15"/>'
+
+
+@pytest.mark.parametrize("old, new, says", [
+    (_ELBOW, _ELBOW.replace('effort="150.0"', 'effort="1e300"'),
+     re.escape(f"'elbow_joint': effort limit 1e+300 [N·m or N] must be at most {MAX_EFFORT:g}")),
+    (_ELBOW, _ELBOW.replace('effort="150.0"', 'effort="10000.5"'), "effort limit 10000.5"),
+    (_ELBOW, _ELBOW.replace('velocity="3.15"', 'velocity="1e300"'),
+     re.escape(f"'elbow_joint': velocity limit 1e+300 [rad/s or m/s] must be at most {MAX_VELOCITY:g}")),
+    (_ELBOW, _ELBOW.replace('lower="-3.14159265359"', 'lower="-1e300"'),
+     re.escape(f"'elbow_joint': lower position limit -1e+300 [rad or m] must be within ±{MAX_POSITION:g}")),
+    (_ELBOW, _ELBOW.replace('upper="3.14159265359"', 'upper="100.5"'), "upper position limit 100.5"),
+    ('<mass value="8.393"/>', '<mass value="1e300"/>',
+     rf"'shoulder_lift_joint': mass 1e\+300 kg .* must be at most {MAX_MASS:g} kg"),
+])  # fmt: skip
+def test_a_urdf_with_implausible_limits_is_refused_with_the_params_bounds(tmp_path, old, new, says):
+    # the URDF path used to take effort="1e300" as the SafeController's torque limit; it now gets
+    # the parameter files' bounds (the same constants), naming the joint, the value and the bound
+    path = _ur5_with(tmp_path, old, new)
+    for load in (lambda: ym.load_urdf(path, geometry=False), lambda: ym.load_robot(path)):
+        with pytest.raises(ym.ParameterError, match=says):
+            load()
+    assert ym.load_urdf(path, geometry=False, check_physical=False).model.nv == 6  # a report tool's view
+
+
+def test_a_urdf_at_the_bounds_loads_and_the_tools_refuse_one_beyond(tmp_path, capsys):
+    from control.apps.cli import main
+
+    edge = _ELBOW.replace('effort="150.0"', f'effort="{MAX_EFFORT:g}"').replace('velocity="3.15"',
+                                                                              f'velocity="{MAX_VELOCITY:g}"')
+    edge = edge.replace('lower="-3.14159265359"', f'lower="{-MAX_POSITION:g}"')
+    model = ym.load_robot(_ur5_with(tmp_path, _ELBOW, edge)).model
+    assert model.effortLimit[2] == MAX_EFFORT and model.velocityLimit[2] == MAX_VELOCITY
+    bad = _ur5_with(tmp_path, _ELBOW, _ELBOW.replace('effort="150.0"', 'effort="1e300"'))
+    assert main(["simulate", "hold", "--robot", str(bad), "--duration", "0.01"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "'elbow_joint': effort limit 1e+300" in err[0], err

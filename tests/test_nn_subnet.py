@@ -1,4 +1,4 @@
-"""The learned residual subnet of AdaptiveController (issue 10) and the Stribeck plant friction.
+"""The learned residual subnet of AdaptiveController and the Stribeck plant friction.
 
 * one step of the Lewis–Yeşildirek–Liu tuning laws written here by hand from the paper
   (Lewis, Yeşildirek & Liu 1996, IEEE TNN 7(2), the weight tuning theorem without the robustifying term, with

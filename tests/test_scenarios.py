@@ -36,6 +36,53 @@ def test_short_scenarios_run_stable_within_limits(name, plant):
         assert m["drift_after_release_m_per_s"] < 1e-3  # ... and it stays where it was left
     else:
         assert m["max_joint_error_rad"] < 0.05, m
+        bound = tracking_error_bound(name, res)
+        assert m["max_joint_error_rad"] <= bound, (m["max_joint_error_rad"], bound)
+
+
+def tracking_error_bound(name, res):
+    """The scenario's joint-error bound [rad], from its definition and the reference it ran, not
+    from the error it got.
+
+    The controller's error dynamics per joint (control.core.arm_gains), quasi-static:
+    λ K_ii e_i = Δτ_i, with K_ii = k M̂_ii(q_d) + c D̂_i the diagonal of K_v (λ = k = ω, c = 0.25,
+    M̂, D̂ of the believed model: the scenario's perturbed one) and Δτ what the initial weights
+    get wrong: the fraction p of every rigid-body torque RNEA(q_d, q̇_d, q̈_d) of the true robot,
+    and, when the friction is unknown (p > 0: ``friction_init="zero"``), all of the plant's
+    friction d_i |q̇_d,i| + f_i.  The sampled loop adds one period of reference motion,
+    T·max|q̇_d| (the guidance and the controller see the state of the period's start)::
+
+        bound = max_t max_i Δτ_i(t) / (ω K_ii(t)) + T max_t,i |q̇_d,i(t)|
+
+    It is the error the initial weights would leave with no adaptation at all (no credit taken for
+    the learning; the transient that the start of a run excites is not modelled): a quasi-static
+    estimate, not a proof.  Measured on the short runs: 11-60 times below it, the wrist's unknown
+    friction the largest term of the perturbed scenarios."""
+    sc = scenarios.SCENARIOS[name]
+    p, period = res.metrics["perturb"], 1e-3
+    model = ym.load(sc.base).model
+    believed = perturbed_model(model, p, res.metrics["seed"]) if p > 0 else model
+    w = sc.bandwidth
+    log = res.log
+    ok = np.isfinite(log["q_d"]).all(axis=1)
+    Q, V, A = log["q_d"][ok], log["dq_d"][ok], log["ddq_d"][ok]
+    data, data_b = model.createData(), believed.createData()
+    worst = 0.0
+    for q, v, a in zip(Q, V, A, strict=True):
+        K = w * np.diag(pin.crba(believed, data_b, q)) + 0.25 * believed.damping
+        dtau = p * np.abs(pin.rnea(model, data, q, v, a))
+        if p > 0:
+            dtau += model.damping * np.abs(v) + model.friction
+        worst = max(worst, float((dtau / (w * K)).max()))
+    return worst + period * float(np.abs(V).max())
+
+
+def test_tracking_error_bound_is_tight_enough_to_matter():
+    """The bound of a scenario with the model known (circle20: p = 0, friction nominal) is one
+    period of reference motion, far below the 0.05 rad every scenario once shared."""
+    res = scenarios.run_scenario("circle20", duration=0.5, progress=False)
+    b = tracking_error_bound("circle20", res)
+    assert b == pytest.approx(1e-3 * np.abs(res.log["dq_d"]).max(), rel=1e-12) and b < 1e-3
 
 
 def test_adaptation_beats_frozen_weights_on_frantic():

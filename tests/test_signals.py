@@ -10,16 +10,21 @@ row.  The same table is used by every interrupt, so the later sweeps resume the 
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import json
 import os
 import random
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
+import yaml
 
 from control.experiments.sweep import COLUMNS, read_table
 from procs import alive
@@ -27,9 +32,18 @@ from procs import alive
 pytestmark = pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
+ROOT = Path(__file__).resolve().parents[1]
 
-SWEEP = ["sweep", "--bandwidth", "5:2000:200", "--gains", "inertia,diagonal", "--period", "0.001",
-         "--perturb", "0", "--duration", "0.05", "--no-progress", "--no-maps"]  # fmt: skip
+#: Interrupts per tool (the sweep's test runs twice as many); 20 for the acceptance run by hand.
+INTERRUPTS = int(os.environ.get("YOUBOT_SIGNAL_INTERRUPTS", "2"))
+
+#: a design of 2 × max(2000, 500 × INTERRUPTS) runs.  The sweeps of the interrupt test run at most
+#: 2 s each (their delay), 2 × INTERRUPTS of them: at the ~200 rows/s two workers write on a shared
+#: 2-core machine they write ~800 rows per interrupt, well below the 1000 per interrupt the design
+#: holds, so a sweep ends only when it is interrupted (the table never fills up: no "finished first")
+SWEEP = ["sweep", "--bandwidth", f"5:2000:{max(2000, 500 * INTERRUPTS)}", "--gains", "inertia,diagonal",
+         "--period", "0.001", "--perturb", "0", "--duration", "0.05",
+         "--no-progress", "--no-maps"]  # fmt: skip
 
 
 def descendants(pid: int) -> set[int]:
@@ -80,9 +94,9 @@ def test_interrupted_sweeps_leave_no_child_and_a_consistent_table(tmp_path):
     table = tmp_path / "runs.csv"
     env = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
     counts = {"interrupts": 0, "sigint": 0, "sigterm": 0, "double": 0, "children_seen": 0,
-              "children_left": 0, "finished_first": 0}  # fmt: skip
+              "children_left": 0, "finished_first": 0, "raced": 0}  # fmt: skip
     t_start = time.monotonic()
-    for i in range(20):
+    for i in range(2 * INTERRUPTS):
         sig = signal.SIGINT if i % 2 == 0 else signal.SIGTERM
         double = sig == signal.SIGINT and i % 4 == 0
         workers = 2 if i % 3 else 1  # a pool of two workers, or the runs in the sweep's process
@@ -100,8 +114,8 @@ def test_interrupted_sweeps_leave_no_child_and_a_consistent_table(tmp_path):
             seen |= descendants(proc.pid)
             time.sleep(0.02)
         seen |= descendants(proc.pid)
-        finished = proc.poll() is not None
-        if not finished:
+        sent = proc.poll() is None  # a signal is sent only to a sweep still running
+        if sent:
             if sig == signal.SIGINT:
                 os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C: the whole foreground group
                 if double:
@@ -125,9 +139,12 @@ def test_interrupted_sweeps_leave_no_child_and_a_consistent_table(tmp_path):
         counts["children_left"] += len(left)
         assert not left, f"interrupt {i} ({sig.name}): processes left behind: {left}"
         text = err.decode()
-        if finished or proc.returncode == 0:
+        if not sent:  # it had ended before the signal was due
             counts["finished_first"] += 1
             assert proc.returncode in (0, 1), text
+        elif proc.returncode in (0, 1):  # it ended as the signal was sent: allowed silently, and rarely
+            counts["raced"] += 1
+            assert text.strip() == "", (i, sig.name, proc.returncode, text)
         else:
             counts["interrupts"] += 1
             counts["sigint" if sig == signal.SIGINT else "sigterm"] += 1
@@ -138,7 +155,10 @@ def test_interrupted_sweeps_leave_no_child_and_a_consistent_table(tmp_path):
         check_table(table)
     rows = check_table(table)
     print(f"\nsignals: {counts}, rows {rows}, {time.monotonic() - t_start:.1f} s")
-    assert counts["interrupts"] >= 15
+    assert counts["raced"] <= max(1, 2 * INTERRUPTS // 10), counts
+    # the design outlasts every sweep (see SWEEP): all but the raced ones are interrupted; 3/4 leaves
+    # room for a machine several times faster than the shared one before the table can fill up
+    assert counts["interrupts"] >= 2 * INTERRUPTS * 3 // 4, counts
     assert counts["children_seen"] > 0
     assert rows > 0  # rows were written between the interrupts (and checked after each)
 
@@ -165,3 +185,312 @@ def test_a_second_sweep_on_a_locked_table_exits_2_with_one_line(tmp_path):
         first.communicate(timeout=30)
     assert first.returncode == 130
     check_table(table)
+
+
+def _no_temporaries(root: Path) -> None:
+    left = [str(p) for p in root.rglob(".*") if ".tmp" in p.name or p.name.endswith(".old")]
+    assert not left, f"temporaries left: {left}"
+
+
+def _complete(d: Path, files: tuple[str, ...]) -> None:
+    """The folder ``d`` is there with every file complete and readable (the previous output
+    intact or the new one whole, never a half-written folder or none)."""
+    assert d.is_dir(), f"{d} is gone"
+    for f in files:
+        path = d / f
+        assert path.is_file(), f"{path} missing: a half-written folder"
+        if f.endswith(".npz"):
+            with np.load(path) as z:
+                assert "t" in z.files
+        elif f.endswith(".json"):
+            json.loads(path.read_text())
+        elif f.endswith(".yaml"):
+            assert yaml.safe_load(path.read_text())
+        else:
+            assert path.read_text().endswith("\n")
+
+
+def handles_sigterm(pid: int) -> bool:
+    """``pid`` catches SIGTERM (``SigCgt`` of /proc/PID/status): the ``youbot`` entry has
+    installed its handlers.  Before that the interpreter is still starting (runpy, site), where no
+    Python program can catch a signal; from then on every signal must end the tool cleanly."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    caught = next((int(line.split()[1], 16) for line in status.splitlines() if line.startswith("SigCgt:")), 0)
+    return bool(caught >> (signal.SIGTERM - 1) & 1)
+
+
+def _installed(proc: subprocess.Popen, by: float) -> float:
+    """Wait (until the monotonic time ``by``) for ``proc`` to install its signal handlers, or to
+    end; the monotonic time it did."""
+    while time.monotonic() < by and proc.poll() is None and not handles_sigterm(proc.pid):
+        time.sleep(0.002)
+    return time.monotonic()
+
+
+def _send(pid: int, sig: int) -> None:
+    """SIGINT as a terminal's Ctrl-C (to the whole process group), SIGTERM as ``kill PID``."""
+    with contextlib.suppress(ProcessLookupError):
+        if sig == signal.SIGINT:
+            os.killpg(pid, sig)
+        else:
+            os.kill(pid, sig)
+
+
+#: tool -> (argv after ``youbot``, {out} the test's folder; the outputs, folder -> files).
+TOOLS = {
+    "simulate": (["simulate", "hold", "--duration", "0.3", "--out", "{out}/run"],
+                 {"run": ("log.npz", "result.json")}),
+    "faults": (["faults", "--matrix", "primary", "--fault", "none", "--plant", "pinocchio", "--duration", "7",
+                "--out", "{out}/faults"], {"faults": ("faults.json", "faults.md", "events.log")}),
+    "teach": (["teach", "record", "--duration", "0.3", "--out", "{out}/rec"],
+              {"rec": ("log.npz", "result.json")}),
+    "identify": (["identify", "--synthesize", "{out}/syn", "--duration", "2", "--out", "{out}/id.yaml",
+                  "--json", "{out}/id.json"],
+                 {"syn": ("train.npz", "holdout.npz"), ".": ("id.yaml", "id.json")}),
+    "play": (["play", "{out}/src/log.npz"], {}),  # serves until interrupted; the log: a short simulation's
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("tool", sorted(TOOLS))
+def test_every_tool_stops_on_a_signal_with_one_line_and_no_child(tool, tmp_path):
+    """A first run writes the outputs; then each interrupt, at a random moment of a new run (from
+    the moment the handlers are installed: while importing, running or writing), must end it with
+    128 + signal and one line, no process left, the outputs complete, no temporary left."""
+    argv, outputs = TOOLS[tool]
+    serves = tool == "play"
+    rng = random.Random(f"signals-{tool}")
+    env = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    cmd = [sys.executable, "-m", "control.apps", *(a.replace("{out}", str(tmp_path)) for a in argv)]
+    first = ([sys.executable, "-m", "control.apps", "simulate", "hold", "--duration", "0.2", "--out",
+              str(tmp_path / "src")] if serves else cmd)  # fmt: skip
+    done = subprocess.Popen(first, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    t0 = _installed(done, time.monotonic() + 60)
+    _, first_err = done.communicate(timeout=300)
+    wall = time.monotonic() - t0  # from the handlers' installation to the end: the window of a signal
+    assert done.returncode in (0, 1), first_err.decode()
+    counts = {"interrupts": 0, "finished_first": 0, "raced": 0, "children_seen": 0, "children_left": 0}
+    for i in range(INTERRUPTS):
+        sig = signal.SIGINT if i % 2 == 0 else signal.SIGTERM
+        double = i % 4 >= 2
+        proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE if serves else subprocess.DEVNULL,
+                                stderr=subprocess.PIPE, start_new_session=True)  # fmt: skip
+        seen: set[int] = set()
+        t0 = _installed(proc, time.monotonic() + 30)
+        if serves:  # interrupt while it serves: after the URL line (the server child is up)
+            assert proc.stdout is not None
+            for line in proc.stdout:
+                seen |= descendants(proc.pid)
+                if line.startswith(b"open "):
+                    break
+            delay = rng.uniform(0.0, 0.5)
+        elif i == INTERRUPTS - 1 and counts["interrupts"] == 0:  # at least one lands within the run
+            delay = rng.uniform(0.0, 0.5 * wall)
+        else:  # up to a little longer than the first run took: some runs finish first
+            delay = rng.uniform(0.0, 1.2 * wall)
+        deadline = time.monotonic() + delay
+        while time.monotonic() < deadline and proc.poll() is None:
+            seen |= descendants(proc.pid)
+            time.sleep(0.02)
+        seen |= descendants(proc.pid)
+        sent = proc.poll() is None  # a signal is sent only to a run still going
+        if not sent:  # the machine is faster now than for the first run: aim earlier
+            wall = min(wall, time.monotonic() - t0)
+        else:
+            _send(proc.pid, sig)
+            if double:
+                time.sleep(rng.uniform(0.0, 0.2))
+                _send(proc.pid, sig)
+        try:
+            _, err = proc.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+            pytest.fail(f"{tool} {i}: hung after {sig.name}")
+        gone_by = time.monotonic() + 5.0
+        while time.monotonic() < gone_by and any(alive(p) for p in seen):
+            time.sleep(0.05)
+        left = [p for p in seen if alive(p)]
+        for p in left:
+            os.kill(p, signal.SIGKILL)
+        counts["children_seen"] += len(seen)
+        counts["children_left"] += len(left)
+        assert not left, f"{tool} {i} ({sig.name}): processes left behind: {left}"
+        text = err.decode()
+        assert "Traceback" not in text, text
+        if not sent:  # it had ended before the signal was due
+            counts["finished_first"] += 1
+            assert proc.returncode in (0, 1), text
+        elif proc.returncode in (0, 1) and not serves:  # it ended as the signal was sent: silently
+            counts["raced"] += 1
+            assert text.strip() == "", (tool, i, sig.name, proc.returncode, text)
+        else:
+            counts["interrupts"] += 1
+            assert proc.returncode == 128 + sig, (tool, i, sig.name, proc.returncode, text)
+            assert text.strip().splitlines() == [f"youbot {tool}: interrupted ({sig.name})"], text
+        for folder, files in outputs.items():
+            _complete(tmp_path / folder, files)
+        _no_temporaries(tmp_path)
+    print(f"\nsignals {tool}: {counts} (first run {wall:.1f} s)")
+    # "raced": the signal came as the work was done (the entry ignores signals once the command
+    # has returned, so that a finished run is not killed while the interpreter exits) -- a run
+    # whose random moment fell at its very end.  A tool that ignores the signal, or maps it to
+    # exit 1, is "raced" every time: most sent signals must interrupt.
+    assert counts["raced"] <= max(1, 3 * INTERRUPTS // 10), counts
+    assert counts["interrupts"] >= max(1, INTERRUPTS // 2) or INTERRUPTS == 0, counts
+    if serves:  # every run was interrupted while serving, and the server child was seen, and is gone
+        assert counts["interrupts"] == INTERRUPTS and counts["children_seen"] >= INTERRUPTS
+
+
+@pytest.fixture
+def restore_handlers():
+    """The SIGINT / SIGTERM handlers in force before the test are put back after it, whatever
+    the test does to them and however it ends."""
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in before.items():
+            if h is not None:
+                signal.signal(s, h)
+
+
+def test_a_signal_inside_a_critical_section_is_raised_at_its_end(restore_handlers):
+    from control.apps.signals import Interrupted, critical_section, interrupt_on_signals
+
+    steps = []
+    with pytest.raises(Interrupted) as caught:
+        with interrupt_on_signals():
+            with critical_section():
+                os.kill(os.getpid(), signal.SIGTERM)
+                for _ in range(1000):  # bytecodes where the handler would run
+                    pass
+                steps.append("after the signal")
+            steps.append("after the section")
+    assert steps == ["after the signal"]
+    assert caught.value.signum == signal.SIGTERM
+
+
+def test_a_signal_during_a_folder_swap_leaves_the_new_folder_whole(tmp_path, monkeypatch, restore_handlers):
+    """The SIGTERM lands between the two renames of the swap (the old folder moved away, the new
+    one not yet in): the swap still completes, the signal is raised after it."""
+    from control.apps.signals import Interrupted, interrupt_on_signals
+    from youbot_model import files
+
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "result.json").write_text("old\n")
+    real = os.replace
+    calls = []
+
+    def replace(a, b):
+        calls.append(b)
+        real(a, b)
+        if len(calls) == 1:  # the old folder is now away
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    monkeypatch.setattr(files.os, "replace", replace)
+    with pytest.raises(Interrupted):
+        with interrupt_on_signals():
+            with files.atomic_directory(out, owned={"result.json"}) as tmp:
+                (tmp / "result.json").write_text("new\n")
+    assert (out / "result.json").read_text() == "new\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no .tmp, no .old
+
+
+class Terminated(Exception):
+    """What a test's SIGTERM handler raises."""
+
+
+def _terminate(signum, frame):
+    raise Terminated(signum)
+
+
+def test_a_signal_between_the_restores_of_a_critical_section_reaches_the_restored_handlers(
+        monkeypatch, restore_handlers):  # fmt: skip
+    """A SIGINT sent right after the section has put SIGINT's handler back, while SIGTERM's is
+    still the recording one: it must not raise in the middle of the restores (which left SIGTERM
+    recorded and swallowed for good), but once both handlers are back."""
+    from youbot_model.lifetime import deferred_signals
+
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, _terminate)
+    real = signal.signal
+    calls = []
+
+    def set_handler(signum, handler):
+        calls.append(signum)
+        out = real(signum, handler)
+        if len(calls) == 3:  # the first restore (SIGINT) is done, SIGTERM's not yet
+            # to the main thread itself: a process-directed signal may go to another thread of
+            # the test process (then the Python handler runs here at once, mid-restore: the
+            # section then puts the rest back before the exception goes on, checked below too)
+            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+            for _ in range(1000):  # bytecodes where a pending handler would run
+                pass
+        return out
+
+    monkeypatch.setattr(signal, "signal", set_handler)
+    with pytest.raises(KeyboardInterrupt):
+        with deferred_signals():
+            pass
+    monkeypatch.undo()
+    assert calls == [signal.SIGINT, signal.SIGTERM, signal.SIGINT, signal.SIGTERM]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGTERM) is _terminate  # not the section's recording handler
+    with pytest.raises(Terminated):  # and a later SIGTERM reaches it
+        os.kill(os.getpid(), signal.SIGTERM)
+        for _ in range(1000):
+            pass
+
+
+SPAWN_THEN_SIGTERM = """
+import os, signal, sys
+from multiprocessing import util
+real = util.spawnv_passfds
+def spawn(path, args, fds):
+    pid = real(path, args, fds)
+    if "--multiprocessing-fork" in args and not os.environ.get("SIGNALLED"):
+        os.environ["SIGNALLED"] = "1"
+        os.kill(os.getpid(), signal.SIGTERM)  # the worker exists, its preparation data not yet sent
+    return pid
+util.spawnv_passfds = spawn
+from control.apps.__main__ import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def test_a_sigterm_while_a_pool_worker_is_spawned_prints_no_worker_traceback(tmp_path):
+    """The CI failure: the sweep's handler raised between the spawn of a worker and the write of
+    its preparation data, and the worker printed ``EOFError: Ran out of input``.  The start-up is a
+    critical section now: the SIGTERM is acted on once the workers are started."""
+    env = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    table = tmp_path / "runs.csv"
+    proc = subprocess.run([sys.executable, "-c", SPAWN_THEN_SIGTERM, *SWEEP, "--workers", "2", "--out",
+                           str(tmp_path), "--table", str(table)], env=env, capture_output=True, text=True,
+                          timeout=120)  # fmt: skip
+    assert proc.returncode == 143, proc.stderr
+    assert proc.stderr.strip().splitlines() == [
+        f"youbot sweep: interrupted (SIGTERM); {table} holds 0 rows: run the same command again to resume"
+    ]
+    check_table(table)
+
+
+def test_an_interrupted_command_in_process_gives_back_the_previous_handlers(capsys, monkeypatch):
+    """``cli.main`` called from Python (a test, a notebook) and interrupted returns 130 and puts
+    the caller's handlers back: they are not left ignored (children would inherit that)."""
+    from control.apps import cli
+
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+
+    def interrupted(args):
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)  # the handler raises here
+        return 0
+
+    monkeypatch.setattr(cli.command("info"), "run", interrupted)  # before the parser binds it
+    assert cli.main(["info"]) == 143
+    assert capsys.readouterr().err.splitlines() == ["youbot info: interrupted (SIGTERM)"]
+    assert {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)} == before

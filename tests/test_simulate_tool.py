@@ -53,9 +53,8 @@ def test_one_registry_serves_the_tool_closed_loop_and_kinematic():
         sc.run_kinematic("frantic")
 
 
-def test_an_interrupted_save_leaves_the_previous_run_whole(tmp_path, monkeypatch):
+def test_an_interrupted_save_leaves_the_previous_run_whole(tmp_path, monkeypatch, capsys):
     import numpy as np
-    import pytest
 
     out = tmp_path / "run"
     argv = ["simulate", "kinematic-circle", "--revolutions", "2", "--out", str(out)]
@@ -71,8 +70,9 @@ def test_an_interrupted_save_leaves_the_previous_run_whole(tmp_path, monkeypatch
         raise KeyboardInterrupt
 
     monkeypatch.setattr(np, "savez_compressed", cut)
-    with pytest.raises(KeyboardInterrupt):
-        main([*argv[:3], "3", *argv[4:]])
+    capsys.readouterr()
+    assert main([*argv[:3], "3", *argv[4:]]) == 130  # interrupted: 128 + SIGINT, one line on stderr
+    assert capsys.readouterr().err.splitlines() == ["youbot simulate: interrupted (SIGINT)"]
     monkeypatch.undo()
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # log.npz and result.json: the old run's
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no temporary left beside it

@@ -299,8 +299,9 @@ def test_live_server_serves_the_page_and_stops_on_ctrl_c(log8):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    assert proc.returncode == 0, err
+    assert proc.returncode == 130, err  # 128 + SIGINT, like every youbot tool
     assert "stopped" in out and "Traceback" not in err
+    assert err.strip().splitlines() == ["youbot play: interrupted (SIGINT)"], err
     assert not _listening(port)  # the server child is gone too
 
 
@@ -419,3 +420,67 @@ def test_the_server_dies_with_youbot_play(log8, sig):
         for pid in server:
             if alive(pid):
                 os.kill(pid, signal.SIGKILL)
+
+
+
+@pytest.fixture(scope="module")
+def nan_log(tmp_path_factory) -> Path:
+    """A 5-joint log whose joint 3 (column 3) is NaN at sample 20 (t = 0.4 s) and +inf at 30."""
+    tmp = tmp_path_factory.mktemp("nan")
+    src = synthetic_log(tmp / "src", "fixed", duration=1.0, dt=0.02)
+    arrays = dict(np.load(src, allow_pickle=False))
+    arrays["q"][20, 3], arrays["q"][30, 3] = np.nan, np.inf
+    np.savez(tmp / "log.npz", **arrays)
+    (tmp / "result.json").write_text((src.parent / "result.json").read_text())
+    return tmp / "log.npz"
+
+
+@pytest.mark.parametrize("call", ["write_html", "static_html", "serve"])
+def test_the_playback_api_refuses_a_non_finite_sample_naming_index_time_and_joint(call, nan_log, tmp_path):
+    # the library used to stop the animation silently at the first NaN sample (only the tool
+    # checked); every entry point now raises before drawing or starting a server
+    import threading
+
+    from youbot_model.exceptions import NonFiniteError
+
+    log = load_log(nan_log)
+    name = log.joint_names[3]
+    args = {"write_html": (tmp_path / "p.html",), "static_html": (), "serve": ()}[call]
+    stop = threading.Event()
+    stop.set()  # (without the check, serve would draw, then return at once)
+    opts = {"serve": {"stop": stop, "out": io.StringIO()}}.get(call, {})
+    with pytest.raises(NonFiniteError, match=rf"field 'q': non-finite value at sample 20 of 51 "
+                                             rf"\(t = 0\.4 s\), joint {name} \(column 3\)"):  # fmt: skip
+        getattr(viz, call)(log, *args, **opts)
+    assert not (tmp_path / "p.html").exists()
+    arrays = dict(np.load(nan_log, allow_pickle=False))
+    arrays["q"][20, 3] = 0.0  # the infinity at sample 30 is named too
+    with pytest.raises(NonFiniteError, match=rf"sample 30 of 51 \(t = 0\.6 s\), joint {name}"):
+        getattr(viz, call)(load_log(arrays), *args, **opts)
+
+
+def test_a_figure_is_written_whole_or_not_at_all(log8, tmp_path, monkeypatch):
+    # `youbot simulate --plots DIR` with DIR outside --out writes the figures straight into DIR:
+    # a savefig that dies half-way must leave the previous figure, not half a new one, and no
+    # temporary file behind
+    from matplotlib.figure import Figure
+
+    from control.viz import plots
+
+    out = tmp_path / "figures"
+    out.mkdir()
+    (out / "joint_error.png").write_bytes(b"the previous figure")
+    real = Figure.savefig
+
+    def dies_half_way(self, fname, *args, **kwargs):
+        if "joint_error" in str(fname):
+            Path(fname).write_bytes(b"\x89PNG half")
+            raise OSError(28, "No space left on device")
+        return real(self, fname, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", dies_half_way)
+    with pytest.raises(OSError, match="No space left"):
+        plots.plot_log(log8, out, figures=("tool_path_xyz", "joint_error"))
+    assert (out / "joint_error.png").read_bytes() == b"the previous figure"
+    assert sorted(p.name for p in out.iterdir()) == ["joint_error.png", "tool_path_xyz.png"]
+    assert (out / "tool_path_xyz.png").read_bytes()[:4] == b"\x89PNG"  # the one before it: whole

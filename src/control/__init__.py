@@ -11,38 +11,44 @@ The layers, each importing only those below it:
 Public names (import from here)::
 
     from control import AdaptiveController, JacobianGuidance, CartesianLoop, SafeController
+
+The names are loaded on first use (``import control`` alone imports nothing heavy), so that the
+``youbot`` command installs its signal handlers before numpy and Pinocchio load.
 """
 
-from control.core import (
-    AdaptiveController,
-    CartesianLoop,
-    CartesianSample,
-    Circle,
-    ComputedTorque,
-    ContactDetector,
-    Excitation,
-    GainDesign,
-    GravityCompensation,
-    GuidanceResult,
-    GuidanceStatus,
-    JacobianGuidance,
-    JointSample,
-    Line,
-    MomentumObserver,
-    ObjectCapture,
-    OperatorFilter,
-    PDGravity,
-    ReferenceCheck,
-    SafeController,
-    SaturationWarning,
-    StepInfo,
-    TaskWeights,
-    TorqueController,
-    UnreachableError,
-    UnreachableWarning,
-    check_reference,
-    design_gains,
-)
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from control.core import (
+        AdaptiveController,
+        CartesianLoop,
+        CartesianSample,
+        Circle,
+        ComputedTorque,
+        ContactDetector,
+        Excitation,
+        GainDesign,
+        GravityCompensation,
+        GuidanceResult,
+        GuidanceStatus,
+        JacobianGuidance,
+        JointSample,
+        Line,
+        MomentumObserver,
+        ObjectCapture,
+        OperatorFilter,
+        PDGravity,
+        ReferenceCheck,
+        SafeController,
+        SaturationWarning,
+        StepInfo,
+        TaskWeights,
+        TorqueController,
+        UnreachableError,
+        UnreachableWarning,
+        check_reference,
+        design_gains,
+    )
 
 __all__ = [
     "AdaptiveController",
@@ -74,3 +80,12 @@ __all__ = [
     "check_reference",
     "design_gains",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """The public names of :mod:`control.core`, imported on first use."""
+    if name in __all__:
+        import control.core
+
+        return getattr(control.core, name)
+    raise AttributeError(f"module 'control' has no attribute {name!r}")

@@ -26,6 +26,10 @@ from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import DescriptionError, ParameterError, UnknownNameError
 from youbot_model.params import (
     FINGER_JOINT_NAMES,
+    MAX_EFFORT,
+    MAX_MASS,
+    MAX_POSITION,
+    MAX_VELOCITY,
     PARAM_SETS,
     check_inertia,
     params_path,
@@ -293,7 +297,9 @@ def lock_joints(robot: pin.RobotWrapper, names: tuple[str, ...]) -> pin.RobotWra
 
 
 def check_model_inertias(model: pin.Model, path: object = None) -> None:
-    """Refuse a body of ``model`` with a non-positive mass or an invalid inertia.
+    """Refuse a body of ``model`` with a non-positive mass, a mass above
+    :data:`~youbot_model.params.MAX_MASS` (the parameter files' plausibility bound) or an invalid
+    inertia.
 
     Raises:
         ParameterError: naming ``path`` and the joint that carries the body.
@@ -303,6 +309,10 @@ def check_model_inertias(model: pin.Model, path: object = None) -> None:
         name = model.names[jid]
         if not np.isfinite(inertia.mass) or inertia.mass <= 0.0:
             raise ParameterError(f"mass must be positive, got {inertia.mass}", path, name)
+        if inertia.mass > MAX_MASS:
+            raise ParameterError(f"mass {inertia.mass:g} kg (of the bodies the joint carries) must be at "
+                                 f"most {MAX_MASS:g} kg (a physically plausible bound, as in a parameter "
+                                 "file)", path, name)  # fmt: skip
         check_inertia(inertia.inertia, name, path)
 
 
@@ -331,10 +341,16 @@ def check_model_axes(model: pin.Model, path: object = None) -> None:
 
 
 def check_model_joints(model: pin.Model, path: object = None) -> None:
-    """Refuse inverted position limits and negative (or non-finite) damping or friction.
+    """Refuse inverted position limits, negative (or non-finite) damping or friction, and limits
+    beyond the parameter files' plausibility bounds (:mod:`youbot_model.params`): an ``effort``
+    above :data:`~youbot_model.params.MAX_EFFORT` (1e4 N·m or N), a ``velocity`` above
+    :data:`~youbot_model.params.MAX_VELOCITY` (100 rad/s or m/s), a ``lower`` / ``upper`` of a
+    revolute or prismatic joint beyond ±:data:`~youbot_model.params.MAX_POSITION` (100 rad or m;
+    continuous and multi-dof joints have no position limits to check).  These limits become a
+    controller's (e.g. the SafeController's torque clamp), so an absurd one is refused here.
 
     Raises:
-        ParameterError: naming ``path``, the joint and the values found.
+        ParameterError: naming ``path``, the joint and the values found (and the bound).
     """
     lower, upper = model.lowerPositionLimit, model.upperPositionLimit
     for jid in range(1, model.njoints):
@@ -345,10 +361,28 @@ def check_model_joints(model: pin.Model, path: object = None) -> None:
             raise ParameterError(
                 f"lower limit {lo.tolist()} must not exceed upper limit {hi.tolist()}", path, name
             )
+        for what, values, bound, unit in (("effort", model.effortLimit, MAX_EFFORT, "N·m or N"),
+                                          ("velocity", model.velocityLimit, MAX_VELOCITY, "rad/s or m/s")):
+            v = values[joint.idx_v : joint.idx_v + joint.nv]
+            if not np.all(v <= bound):  # (NaN too)
+                raise ParameterError(f"{what} limit {_values(v)} [{unit}] must be at most {bound:g} (a "
+                                     "physically plausible bound, as in a parameter file)",
+                                     path, name)  # fmt: skip
+        if joint.nq == joint.nv == 1:
+            for what, v in (("lower", lo), ("upper", hi)):
+                if not np.all(np.abs(v) <= MAX_POSITION):
+                    raise ParameterError(f"{what} position limit {_values(v)} [rad or m] must be within "
+                                         f"±{MAX_POSITION:g} (a physically plausible bound, as in a "
+                                         "parameter file)", path, name)  # fmt: skip
         for what, values in (("damping", model.damping), ("friction", model.friction)):
             v = values[joint.idx_v : joint.idx_v + joint.nv]
             if not np.all(np.isfinite(v) & (v >= 0.0)):
                 raise ParameterError(f"{what} must be finite and >= 0, got {v.tolist()}", path, name)
+
+
+def _values(v: np.ndarray) -> str:
+    """A joint's limit values as a message shows them (one number alone)."""
+    return f"{float(v[0]):g}" if v.size == 1 else "[" + ", ".join(f"{float(x):g}" for x in v) + "]"
 
 
 def _check_base(base: object) -> None:

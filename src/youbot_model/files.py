@@ -10,7 +10,10 @@ in and the old one deleted.  Entries of the old folder that the new one does not
 not among the writer's own names (``owned``) are moved over after the swap, so files a user kept
 there survive; the writer's own stale files do not.
 
-An interrupted writer leaves only a hidden temporary (``.NAME.*.tmp``) beside the target.
+An interrupted writer leaves the previous target and no temporary: the steps that create a
+temporary and those that swap it in run as critical sections
+(:func:`youbot_model.lifetime.deferred_signals`: a SIGINT or SIGTERM is delivered after them),
+and a temporary is deleted when the writing is interrupted.
 """
 
 from __future__ import annotations
@@ -22,15 +25,26 @@ import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
+from youbot_model.lifetime import deferred_signals
+
 __all__ = ["atomic_directory", "atomic_path", "atomic_write_bytes", "atomic_write_text"]
 
 
-def _temporary(path: Path) -> Path:
-    """A new empty temporary file in ``path``'s folder (created with mode 0600, closed)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    return Path(name)
+def _umask() -> int:
+    """This process' file-creation mask (read by setting it and setting it back)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _file_mode(path: Path, new: int = 0o666) -> int:
+    """The permission bits ``path`` written anew gets: those of the file or folder it replaces,
+    or a new one's (``new`` less the umask, as ``open`` and ``mkdir`` give) — not the 0600 / 0700
+    of ``mkstemp`` / ``mkdtemp``."""
+    try:
+        return path.stat().st_mode & 0o7777
+    except OSError:
+        return new & ~_umask()
 
 
 @contextlib.contextmanager
@@ -47,14 +61,21 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}")
-    os.close(fd)
-    tmp = Path(name)
-    try:
+    tmp: Path | None = None
+    try:  # a signal deferred while the temporary was made is raised inside this `try`: it is deleted
+        with deferred_signals():  # the temporary exists only once `tmp` names it
+            fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}")
+            tmp = Path(name)
+            try:
+                os.fchmod(fd, _file_mode(path))
+            finally:
+                os.close(fd)
         yield tmp
-        os.replace(tmp, path)
+        with deferred_signals():
+            os.replace(tmp, path)
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        if tmp is not None:
+            tmp.unlink(missing_ok=True)
         raise
 
 
@@ -94,19 +115,29 @@ def atomic_directory(path: str | Path, owned: Iterable[str] = ()) -> Iterator[Pa
         raise NotADirectoryError(f"{path}: exists and is not a folder")
     path.parent.mkdir(parents=True, exist_ok=True)
     owned = set(owned)
-    tmp = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"))
-    try:
+    tmp: Path | None = None
+    try:  # a signal deferred while the temporary was made is raised inside this `try`: it is deleted
+        with deferred_signals():
+            tmp = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"))
+            tmp.chmod(_file_mode(path, 0o777))
         yield tmp
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
         raise
-    old = None
-    if path.is_dir():
-        old = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}.", suffix=".old"))
-        os.replace(path, old)
-    os.replace(tmp, path)
-    if old is not None:
-        for entry in old.iterdir():  # a user's files come over; the writer's stale ones do not
-            if entry.name not in owned and not (path / entry.name).exists():
-                os.replace(entry, path / entry.name)
-        shutil.rmtree(old, ignore_errors=True)
+    # the swap as a whole: a signal in between would leave no folder at `path`, or a stray ".old"
+    with deferred_signals():
+        try:
+            old = None
+            if path.is_dir():
+                old = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}.", suffix=".old"))
+                os.replace(path, old)
+            os.replace(tmp, path)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        if old is not None:
+            for entry in old.iterdir():  # a user's files come over; the writer's stale ones do not
+                if entry.name not in owned and not (path / entry.name).exists():
+                    os.replace(entry, path / entry.name)
+            shutil.rmtree(old, ignore_errors=True)

@@ -5,10 +5,16 @@ parent dies (``prctl(PR_SET_PDEATHSIG)``), however the parent ends (SIGKILL incl
 :func:`watch_parent` is the portable fallback: a daemon thread that ends the process when its
 parent process id changes (the parent died and the process was re-parented).  A helper process
 (a worker of a sweep, the meshcat server of a playback) calls both first thing.
+
+:func:`deferred_signals` is a critical section: a SIGINT or SIGTERM that arrives inside it is
+recorded and delivered (to whatever handler was installed) only at its end, so that a few steps
+that must happen together (start a child process and register it, swap a folder in) are never
+cut in half by the exception a signal handler raises.
 """
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import ctypes.util
 import os
@@ -16,8 +22,13 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Iterator
+from types import FrameType
 
-__all__ = ["PR_SET_PDEATHSIG", "die_with_parent", "watch_parent"]
+__all__ = ["DEFERRED_SIGNALS", "PR_SET_PDEATHSIG", "deferred_signals", "die_with_parent", "watch_parent"]
+
+#: The signals :func:`deferred_signals` holds back.
+DEFERRED_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 #: The ``prctl`` option that sets the parent-death signal (linux/prctl.h).
 PR_SET_PDEATHSIG = 1
@@ -65,3 +76,44 @@ def watch_parent(parent: int | None = None, interval: float = 0.5,
     thread = threading.Thread(target=watch, name="watch-parent", daemon=True)
     thread.start()
     return thread
+
+
+@contextlib.contextmanager
+def deferred_signals() -> Iterator[None]:
+    """A critical section: SIGINT and SIGTERM arriving inside it are recorded, and the first one is
+    raised again (``signal.raise_signal``) once the handlers in force before it are back.
+
+    Python runs signal handlers in the main thread whichever thread the kernel delivered the
+    signal to, so blocking the signals with ``pthread_sigmask`` in the main thread is not enough
+    when other threads run; replacing the Python-level handler is.  Nested sections defer to the
+    outermost.  Outside the main thread (where handlers cannot be changed) this does nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    came: list[int] = []
+
+    def record(signum: int, frame: FrameType | None) -> None:
+        came.append(signum)
+
+    old = {s: signal.signal(s, record) for s in DEFERRED_SIGNALS}
+    try:
+        yield
+    finally:
+        # blocked while the handlers go back one by one: a signal in between would otherwise be
+        # recorded after `came` is read, and lost; unblocked, it goes to the restored handler
+        # (in this thread; one that another thread takes still runs its Python handler here, in
+        # the middle of the restores: then the rest are put back before its exception goes on)
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, DEFERRED_SIGNALS)
+        try:
+            for s, h in old.items():
+                if h is not None:  # None: a handler not set from Python, which cannot be put back
+                    signal.signal(s, h)
+            first = came[0] if came else None
+        finally:
+            for s, h in old.items():
+                if h is not None and signal.getsignal(s) is record:
+                    signal.signal(s, h)
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+        if first is not None:
+            signal.raise_signal(first)  # the restored handler runs now, in this thread

@@ -5,17 +5,19 @@ subcommand), ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args) -> i
 status).  :data:`COMMANDS` is the table; :func:`build_parser` makes one :class:`ToolParser`
 subcommand of each, so usage lines and errors all say ``youbot NAME``.  A user's mistake
 (:data:`~control.apps.parser.USER_ERRORS`) ends with exit status 2 and one line on stderr, never
-a traceback.
+a traceback.  SIGINT (Ctrl-C) and SIGTERM end every command alike (:mod:`control.apps.signals`):
+the command drops or finishes what it was doing, its ``finally`` blocks stop its children, and
+:func:`main` prints one line, ``youbot NAME: interrupted (SIGINT)``, and returns 130 (SIGINT) or
+143 (SIGTERM); the signals after the first are ignored while it stops.
 
-In a checkout, ``python tools/<file>.py ARGS`` runs ``youbot <command> ARGS`` (:func:`run_tool`;
-the file names are in :data:`TOOL_FILES`).
+In a checkout, ``python tools/<file>.py ARGS`` runs ``youbot <command> ARGS``
+(:func:`control.apps.__main__.run_tool`; the file names are in :data:`TOOL_FILES`).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 from types import ModuleType
 
 from control.apps import (
@@ -30,18 +32,20 @@ from control.apps import (
     nn_acceptance,
     play,
     plot,
+    reproduce,
     simulate,
     sweep,
     teach,
     validate,
 )
 from control.apps.parser import USER_ERRORS, ToolParser, report_user_error
+from control.apps.signals import interrupt_on_signals, interrupted_by, report_interrupt
 
-__all__ = ["COMMANDS", "TOOL_FILES", "build_parser", "command", "main", "run_tool"]
+__all__ = ["COMMANDS", "TOOL_FILES", "build_parser", "command", "main", "program"]
 
 #: The command table, in the order ``youbot --help`` lists it.
 COMMANDS: tuple[ModuleType, ...] = (validate, info, simulate, play, plot, demo, bench, sweep, faults, teach,
-                                    identify, acceptance, nn_acceptance, generate_urdf, docs)
+                                    identify, acceptance, nn_acceptance, generate_urdf, docs, reproduce)
 
 #: ``tools/<file>.py`` → subcommand, where the two names differ.
 TOOL_FILES: dict[str, str] = {
@@ -81,20 +85,29 @@ def build_parser() -> ToolParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``youbot`` console script; returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    args, extra = build_parser().parse_known_args(argv)
-    if extra:  # reported by the subcommand's parser, so that the line names `youbot NAME`
-        args.parser.error(f"unrecognized arguments: {' '.join(extra)}")
+    prog = program(argv)
     try:
-        return int(args.run(args))
-    except USER_ERRORS as exc:  # e.g. a bad parameter file, --json into a missing directory
-        return report_user_error(f"youbot {args.command}", exc)
+        with interrupt_on_signals():
+            args, extra = build_parser().parse_known_args(argv)
+            if extra:  # reported by the subcommand's parser, so that the line names `youbot NAME`
+                args.parser.error(f"unrecognized arguments: {' '.join(extra)}")
+            try:
+                return int(args.run(args))
+            except USER_ERRORS as exc:  # e.g. a bad parameter file, --json into a missing directory
+                if interrupted_by(exc) is not None:  # the error an interrupt turned into
+                    raise
+                return report_user_error(f"youbot {args.command}", exc)
+    except Exception as exc:
+        if interrupted_by(exc) is None:
+            raise
+        return report_interrupt(prog, exc, ignore=False)  # an interrupt C code turned into an error
+    except KeyboardInterrupt as exc:  # an Interrupted (SIGINT, SIGTERM) or a bare Ctrl-C
+        return report_interrupt(prog, exc, ignore=False)  # the handlers: as interrupt_on_signals left them
 
 
-def run_tool(path: str) -> None:
-    """``tools/<file>.py`` entry: ``youbot <command> <argv>``, exiting with its status.
-
-    Args:
-        path: the shim's ``__file__``; its stem names the command (:data:`TOOL_FILES`).
-    """
-    stem = Path(path).stem
-    sys.exit(main([TOOL_FILES.get(stem, stem), *sys.argv[1:]]))
+def program(argv: list[str]) -> str:
+    """``youbot NAME`` for the command ``argv`` names (its first word that is a command), else
+    ``youbot``: the program in the interrupt line."""
+    names = {c.NAME for c in COMMANDS}
+    name = next((a for a in argv if not a.startswith("-")), "")
+    return f"youbot {name}" if name in names else "youbot"

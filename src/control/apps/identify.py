@@ -15,7 +15,8 @@ header row and the columns ``t``, ``q1..q5``, optional ``dq1..dq5`` and ``tau1..
 ``sensor_msgs/JointState``: a ``rostopic echo -p`` CSV, a ROS 1 ``.bag`` or a ROS 2 bag directory
 (``--topic`` picks the topic; joints by name); see :func:`youbot_model.identify.load_recording`.
 The recording's sample times and joint limits are checked (:mod:`youbot_model.identify.checks`;
-``--force`` turns a failed check into a warning line), ``--convention thesis`` reads angles with
+``--force`` turns a failed check into a warning line, and also goes past the memory budget of
+``--synthesize``, below), ``--convention thesis`` reads angles with
 the thesis' zero.  The command prints the base parameters with their
 standard errors, the friction, the per-joint RMS (on LOG, and on LOG2 against the noise floor
 when it is known), the physical-consistency test, writes the identified robot as a parameter file
@@ -36,6 +37,11 @@ and friction differ from nominal by up to ``--perturb`` (default 50 %), driven a
 at 1 kHz), torques by inverse dynamics plus Gaussian noise of ``--noise`` (default 1 %) of each
 joint's effort limit; then identifies DIR/train.npz with DIR/holdout.npz held out.
 
+The size options are bounded before any work: ``--states`` as ``youbot validate``'s (at most
+:data:`control.apps.parser.MAX_STATES`), and ``--synthesize``'s ``--duration`` by the memory
+budget (:mod:`youbot_model.budget`, 2 GB: about 430 s; the estimate is
+:data:`SYNTH_BYTES_PER_SAMPLE` per millisecond of ``--duration``), which ``--force`` goes past.
+
 Exit status: 0 when the identified model passes the model checks, 1 when one fails, 2 for a user
 error (one line on stderr, e.g. an unreadable log or, with ``--physical``, a WLS estimate that is
 not physically consistent).
@@ -52,19 +58,39 @@ import numpy as np
 import pinocchio as pin
 
 import youbot_model as ym
-from control.apps.parser import non_negative_float, non_negative_int, positive_float, positive_int
+from control.apps.parser import (
+    MAX_STATES,
+    non_negative_float,
+    non_negative_int,
+    positive_float,
+    positive_int,
+    state_count,
+)
 from control.apps.play import add_recording_arguments, add_robot_arguments, robot_option, warn
+from control.apps.signals import critical_section
 from control.apps.validate import check_table
 from control.experiments.identification import synthesize
 from control.sim.logs import jsonable
 from youbot_model import identify as idf
+from youbot_model.budget import MEMORY_BUDGET, check_memory, format_size
 from youbot_model.validate import validate_model
 
-__all__ = ["HELP", "NAME", "add_arguments", "report", "rms_table", "run"]
+__all__ = ["FORCE_HELP", "HELP", "NAME", "SYNTH_BYTES_PER_SAMPLE", "add_arguments", "report", "rms_table",
+           "run"]
 
 NAME = "identify"
 HELP = "base parameters, friction and a physical model identified from a log"
 
+
+#: Estimated peak memory of ``--synthesize`` per sample of ``--duration`` at 1 kHz [bytes]: its
+#: two logs and their identification (peak resident memory measured: 217 MB at 10 s, 356 MB at
+#: 40 s, i.e. 4.6 kB per millisecond).
+SYNTH_BYTES_PER_SAMPLE = 4600.0
+
+#: What ``--force`` does in ``youbot identify`` (the end of its ``--help``): two things.
+FORCE_HELP = ("--force does two things here: a failed check of the recording (limits, stamps, gaps,\n"
+              "sample periods) becomes a warning and the run goes on, and --synthesize's --duration\n"
+              f"goes past the {format_size(MEMORY_BUDGET)} memory budget.")
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of ``youbot identify``."""
@@ -93,8 +119,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--noise-std", type=non_negative_float, nargs="+", metavar="X",
                    help="torque noise std per joint [N*m] (one value for all, or one per joint), the "
                         "noise floor when LOG2 does not record it")  # fmt: skip
-    p.add_argument("--states", type=positive_int, default=50,
-                   help="random states of the model checks (default 50)")
+    p.add_argument("--states", type=state_count, default=50,
+                   help=f"random states of the model checks, at most {MAX_STATES} (default 50)")
     add_robot_arguments(p, "to identify (every body whole; no parameter file: --out is the youBot's)")
     add_recording_arguments(p)
     g = p.add_argument_group("synthetic data (the acceptance experiment)")
@@ -107,7 +133,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--seed", type=non_negative_int, default=3,
                    help="seed of the true robot (noise: seed+10, seed+20)")
     g.add_argument("--duration", type=positive_float, default=30.0,
-                   help="length of each run [s] (default 30)")
+                   help=f"length of each run [s] (default 30), held to the {format_size(MEMORY_BUDGET)} "
+                        "memory budget (about 430 s; --force goes past it)")  # fmt: skip
+    p.epilog = FORCE_HELP
 
 
 def _other_arm(args: argparse.Namespace) -> pin.RobotWrapper | None:
@@ -224,6 +252,9 @@ def run(args: argparse.Namespace) -> int:
     if args.synthesize:
         if log is not None:
             raise ym.OptionError("give either LOG or --synthesize DIR, not both")
+        check_memory(args.duration * 1000.0, SYNTH_BYTES_PER_SAMPLE,
+                     f"--duration {args.duration:g} s of synthetic data at 1 kHz (samples)",
+                     math.inf if args.force else MEMORY_BUDGET)  # fmt: skip
         written = synthesize(Path(args.synthesize), args.perturb, args.noise, args.seed, args.duration)
         for w in written:
             print(f"wrote {w.path}: {w.samples} samples, frantic excitation seed {w.reference_seed}, "
@@ -277,5 +308,6 @@ def run(args: argparse.Namespace) -> int:
                               **{f"rms_{k}_Nm": v.rms.tolist() for k, v in evals.items()}}
             if floor is not None:
                 doc["holdout"].update({f"ratio_{k}": (v.rms / floor).tolist() for k, v in evals.items()})
-        Path(args.json).write_text(json.dumps(jsonable(doc), indent=1) + "\n")  # fmt: skip
+        with critical_section():  # a signal meanwhile is acted on after the write: never a truncated file
+            Path(args.json).write_text(json.dumps(jsonable(doc), indent=1) + "\n")  # fmt: skip
     return 0 if ok else 1

@@ -13,7 +13,8 @@ should see one line naming it ("exit status 2 and one clear line on stderr")::
 
 The argparse ``type=`` converters of every tool live here, once: :func:`arg_type` builds one
 from a conversion and a predicate, and the common ones are named (:data:`positive_int`,
-:data:`positive_float`, :data:`non_negative_float`, :data:`port`, :func:`non_negative_int`).
+:data:`positive_float`, :data:`non_negative_float`, :data:`port`, :func:`non_negative_int`,
+:data:`state_count`).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from typing import Any, TypeVar
 from youbot_model.exceptions import YoubotError
 
 __all__ = [
+    "MAX_STATES",
     "USER_ERRORS",
     "ToolParser",
     "arg_type",
@@ -37,6 +39,7 @@ __all__ = [
     "positive_float",
     "positive_int",
     "report_user_error",
+    "state_count",
 ]
 
 T = TypeVar("T")
@@ -94,6 +97,14 @@ positive_float = arg_type(float, lambda v: _finite(v) and v > 0, "a positive num
 non_negative_float = arg_type(float, lambda v: _finite(v) and v >= 0, "a number >= 0")
 #: A number in [0, 1].
 fraction = arg_type(float, lambda v: _finite(v) and 0 <= v <= 1, "a number in [0, 1]")
+
+#: The most random states of a ``--states`` (``youbot validate``, ``youbot identify``'s model
+#: checks): the comparison's cost grows linearly with them, and a hundred thousand states already
+#: bound every error as tightly as more would (a larger number is a typo that would keep the tool
+#: busy for hours).
+MAX_STATES = 100_000
+#: A number of random states of the model checks: a decimal integer in 1..:data:`MAX_STATES`.
+state_count = arg_type(int, lambda v: 0 < v <= MAX_STATES, f"an integer in 1..{MAX_STATES}")
 
 
 def report_user_error(prog: str, exc: BaseException) -> int:

@@ -10,6 +10,11 @@ integrators (thesis eq. 23; of the options only ``--period``, ``--revolutions``,
 kinematic scenarios are the youBot's.  Exit status 0 when the run was stable, 1 when not, 2 for
 a user error.
 
+A closed-loop run's log is held in memory: its size is estimated from the duration, the period
+and the arm's joints before the run (:func:`control.sim.budget.log_bytes`; 86400 s at 1 kHz
+on the youBot is about 60 GB) and a run over the 2 GB memory budget is refused (exit 2, one line
+with the estimate and the budget); ``--force`` goes past the budget.
+
 Nothing is left half written: ``--out DIR`` is written as a whole (the tool owns the folder).
 The run's files — ``log.npz``, ``result.json`` and the ``--plots`` / ``--html`` outputs that lie
 inside DIR — go into a fresh temporary folder next to DIR, which replaces DIR when they are all
@@ -22,12 +27,14 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 from pathlib import Path
 from typing import Any
 
 from control.apps.parser import non_negative_float, non_negative_int, positive_float, positive_int
 from control.experiments.scenarios import CONTROLLERS, REGISTRY
 from control.sim.plants import KINDS
+from youbot_model.budget import MEMORY_BUDGET
 from youbot_model.exceptions import OptionError
 from youbot_model.files import atomic_directory
 
@@ -62,6 +69,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--observer", action="store_true",
                    help="run the momentum observer and contact detector (always on for push); adds "
                         "detected, detection_latency_s, direction_error_deg, false_alarms to result.json")
+    p.add_argument("--force", action="store_true",
+                   help=f"go past the {MEMORY_BUDGET / 1e9:g} GB memory budget of the run's log (a long "
+                        "run at a short period)")  # fmt: skip
     p.add_argument("--rich-friction", action="store_true",
                    help="plant friction richer than the controller's model: Stribeck on the Pinocchio "
                         "plant (F_s = 1.5 F_c, v_s = 0.05 rad/s); MuJoCo's friction loss is true stiction")
@@ -88,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
             jitter=args.jitter, duration=args.duration, perturb=args.perturb, seed=args.seed,
             out=out, params=args.params,
             observer=True if args.observer else None, rich_friction=args.rich_friction,
-            revolutions=args.revolutions, **robot,
+            revolutions=args.revolutions, memory_budget=math.inf if args.force else MEMORY_BUDGET, **robot,
         )  # fmt: skip
         metrics = res.metrics
         print_metrics(metrics)

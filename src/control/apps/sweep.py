@@ -24,15 +24,11 @@ or runs lost with a worker), 2 for a user error, 130 / 143 when interrupted.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
-import signal
-import sys
-from collections.abc import Iterator
 from pathlib import Path
-from types import FrameType
 
 from control.apps.parser import non_negative_int, positive_float, positive_int
+from control.apps.signals import ignore_signals, interrupt_on_signals, report_interrupt
 from control.experiments.sweep import (
     DEFAULT_SETTINGS,
     MAP_AXES,
@@ -47,10 +43,11 @@ from control.experiments.sweep import (
     summarize,
     summary_text,
 )
+from control.experiments.sweep.design import MAX_RUNS, TIME_BUDGET
 from control.sim.logs import jsonable
 from youbot_model.files import atomic_write_text
 
-__all__ = ["HELP", "NAME", "Interrupted", "add_arguments", "run"]
+__all__ = ["HELP", "NAME", "add_arguments", "run"]
 
 NAME = "sweep"
 HELP = "gain maps: sweep the adaptive controller's gains, stability and final error per run"
@@ -94,6 +91,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--map-y", choices=MAP_AXES, help="second axis of the maps (default: the first varied)")
     p.add_argument("--no-maps", action="store_true", help="only run; no maps, no summary")
     p.add_argument("--dry-run", action="store_true", help="print the number of runs and stop")
+    p.add_argument("--force", action="store_true",
+                   help=f"go past the design's budget (at most {MAX_RUNS} runs and {TIME_BUDGET / 3600:g} h "
+                        "of estimated run time)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -106,39 +106,8 @@ def _design(args: argparse.Namespace) -> list[RunSpec]:
     axes = {axis: parse_values(getattr(args, flag[2:]), axis) for axis, flag in _FLAGS.items()}
     settings = {"duration_s": args.duration, "divergence_rad": args.divergence, "chatter_limit": args.chatter}
     if args.sample:
-        return random_design(args.sample, axes, seed=args.design_seed, **settings)
-    return grid(axes, **settings)
-
-
-class Interrupted(KeyboardInterrupt):
-    """The sweep got SIGINT or SIGTERM (``signum``); raised where the sweep was."""
-
-    def __init__(self, signum: int):
-        super().__init__(signum)
-        self.signum = int(signum)
-
-
-@contextlib.contextmanager
-def _signals_interrupt() -> Iterator[None]:
-    """SIGINT and SIGTERM raise :class:`Interrupted` (the first one; the later ones are ignored
-    until the process exits); the previous handlers come back when no signal came."""
-    sigs = (signal.SIGINT, signal.SIGTERM)
-
-    came: list[int] = []
-
-    def handler(signum: int, frame: FrameType | None) -> None:
-        for s in sigs:
-            signal.signal(s, signal.SIG_IGN)
-        came.append(signum)
-        raise Interrupted(signum)
-
-    old = {s: signal.signal(s, handler) for s in sigs}
-    try:
-        yield
-    finally:
-        if not came:
-            for s, h in old.items():
-                signal.signal(s, h)
+        return random_design(args.sample, axes, seed=args.design_seed, force=args.force, **settings)
+    return grid(axes, force=args.force, **settings)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -148,22 +117,16 @@ def run(args: argparse.Namespace) -> int:
     if args.dry_run:
         print(f"{len(specs)} runs; table {table}")
         return 0
-    try:
-        with _signals_interrupt():
-            try:
-                res = run_sweep(specs, table, workers=args.workers, scheduler=args.scheduler,
-                                progress=False if args.no_progress else None, limit=args.limit)  # fmt: skip
-                return _report(args, specs, table, res)
-            except KeyboardInterrupt as exc:
-                signal.signal(signal.SIGINT, signal.SIG_IGN)  # stopping: later signals are ignored
-                signal.signal(signal.SIGTERM, signal.SIG_IGN)
-                signum = exc.signum if isinstance(exc, Interrupted) else int(signal.SIGINT)
-                n = len(read_table(table))
-                print(f"youbot {NAME}: interrupted ({signal.Signals(signum).name}); {table} holds {n} rows: "
-                      "run the same command again to resume", file=sys.stderr, flush=True)  # fmt: skip
-                return 128 + signum
-    except KeyboardInterrupt:  # a signal between the sweep's end and the handlers' restore
-        return 130
+    with interrupt_on_signals():
+        try:
+            res = run_sweep(specs, table, workers=args.workers, scheduler=args.scheduler,
+                            progress=False if args.no_progress else None, limit=args.limit)  # fmt: skip
+            return _report(args, specs, table, res)
+        except KeyboardInterrupt as exc:  # the one line names what the table kept
+            ignore_signals()
+            n = len(read_table(table))
+            return report_interrupt(f"youbot {NAME}", exc,
+                                    f"{table} holds {n} rows: run the same command again to resume")
 
 
 def _report(args: argparse.Namespace, specs: list[RunSpec], table: Path, res: SweepResult) -> int:

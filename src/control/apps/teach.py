@@ -26,6 +26,7 @@ import pinocchio as pin
 
 import youbot_model as ym
 from control.apps.parser import ToolParser, arg_type, non_negative_float, non_negative_int, positive_float
+from control.apps.signals import critical_section
 from control.core.controller import PERIOD_RANGE
 from control.experiments import teach
 from control.experiments.results import save
@@ -83,7 +84,10 @@ def _budget(args: argparse.Namespace) -> float:
 
 
 def _write(result: SimResult, out: Path, robot: pin.RobotWrapper, extra: dict[str, Any]) -> None:
-    save(SimResult(result.log, {**extra, **result.metrics}), out, robot)
+    """Write DIR/log.npz and DIR/result.json, each atomically and the pair as a critical section:
+    a SIGINT/SIGTERM meanwhile is acted on after both (never a new log with the old metrics)."""
+    with critical_section():
+        save(SimResult(result.log, {**extra, **result.metrics}), out, robot)
 
 
 def _summary(metrics: dict[str, Any], keys: tuple[str, ...]) -> None:

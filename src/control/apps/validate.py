@@ -19,7 +19,7 @@ from pathlib import Path
 import pinocchio as pin
 
 import youbot_model as ym
-from control.apps.parser import arg_type, non_negative_int
+from control.apps.parser import MAX_STATES, non_negative_int, state_count
 from control.sim.logs import jsonable
 from youbot_model import validate as val
 from youbot_model.exceptions import OptionError
@@ -29,11 +29,6 @@ __all__ = ["HELP", "MAX_STATES", "NAME", "add_arguments", "check_table", "gravit
 NAME = "validate"
 HELP = "thesis formulas (PoE, Lagrange) vs Pinocchio, per quantity"
 
-#: The most random states of ``--states``: the comparison's cost grows linearly with them, and a
-#: hundred thousand states already bound every error as tightly as more would (a larger number is a
-#: typo that would keep the tool busy for hours).
-MAX_STATES = 100_000
-_STATES = arg_type(int, lambda v: 0 < v <= MAX_STATES, f"an integer in 1..{MAX_STATES}")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -47,7 +42,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tool", help=f"tool frame (default {ym.TOOL_FRAME}; the model's last frame for "
                                   "--robot and --urdf)")
     p.add_argument("--lock", action="append", default=[], help="joint of --robot/--urdf to lock at zero")
-    p.add_argument("--states", type=_STATES, default=50,
+    p.add_argument("--states", type=state_count, default=50,
                    help=f"random states, at most {MAX_STATES} (default 50)")
     p.add_argument("--seed", type=non_negative_int, default=0)
     p.add_argument("--json", help="also write the results to this JSON file")

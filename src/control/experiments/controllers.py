@@ -9,6 +9,8 @@ adaptive-nn        the adaptive controller plus the learned residual subnet (:da
 pd-gravity         :class:`~control.core.baselines.PDGravity`
 computed-torque    :class:`~control.core.baselines.ComputedTorque`
 gravity            :class:`~control.core.baselines.GravityCompensation` (no goal)
+thesis-fln         :class:`~control.core.thesis_fln.ThesisFLNController` (the thesis' own
+                   functional-link network: four subnets on the arm's basis sets)
 =================  ==================================================================
 """
 
@@ -20,6 +22,7 @@ import pinocchio as pin
 
 from control.core.adaptive import AdaptiveController
 from control.core.baselines import ComputedTorque, GravityCompensation, PDGravity
+from control.core.thesis_fln import ThesisFLNController
 from youbot_model.exceptions import UnknownNameError
 
 __all__ = ["CONTROLLERS", "NN_OPTIONS", "NOMINAL_COULOMB_WIDTH", "make_controller"]
@@ -30,7 +33,8 @@ __all__ = ["CONTROLLERS", "NN_OPTIONS", "NOMINAL_COULOMB_WIDTH", "make_controlle
 NOMINAL_COULOMB_WIDTH = {"pinocchio": 1e-3, "mujoco": 1e-4}
 
 #: The controller names :func:`make_controller` knows (module docstring).
-CONTROLLERS = ("adaptive", "adaptive-frozen", "adaptive-nn", "pd-gravity", "computed-torque", "gravity")
+CONTROLLERS = ("adaptive", "adaptive-frozen", "adaptive-nn", "pd-gravity", "computed-torque", "gravity",
+               "thesis-fln")
 #: Options of the learned residual subnet for ``"adaptive-nn"`` (:class:`AdaptiveController`'s
 #: ``nn_*`` options; see the README, "Learned residual subnet").
 NN_OPTIONS: dict[str, Any] = {"nn_hidden": 20}  # the other nn_* options: AdaptiveOptions' defaults
@@ -50,7 +54,9 @@ def make_controller(kind: str, model: pin.Model, believed: pin.Model, period: fl
             law of ``plant``: :data:`NOMINAL_COULOMB_WIDTH`).
         bandwidth: ω [rad/s].
         plant: the plant kind the nominal controller knows.
-        **options: passed to :class:`AdaptiveController`.
+        **options: passed to :class:`AdaptiveController` (``"thesis-fln"``:
+            :class:`~control.core.thesis_fln.ThesisFLNController`, whose initial weights are the
+            believed model's coefficients).
 
     Raises:
         UnknownNameError: ``kind`` is not one of :data:`CONTROLLERS`.
@@ -64,6 +70,12 @@ def make_controller(kind: str, model: pin.Model, believed: pin.Model, period: fl
             opts.update(NN_OPTIONS)
         opts.update(options)
         return AdaptiveController(model, init=believed, **opts)
+    if kind == "thesis-fln":
+        opts = dict(period=period, bandwidth=bandwidth, friction_init="nominal" if nominal else "zero")
+        if nominal:
+            opts["coulomb_width"] = NOMINAL_COULOMB_WIDTH[plant]
+        opts.update(options)
+        return ThesisFLNController(model, init=believed, **opts)
     if kind == "pd-gravity":
         return PDGravity(believed, bandwidth)
     if kind == "computed-torque":

@@ -5,7 +5,8 @@ friction (:class:`~control.sim.plants.PinocchioPlant`) and MuJoCo as an independ
 (:class:`~control.sim.plants.MuJoCoPlant`); :func:`~control.sim.simulation.simulate` closes the
 loop of a controller, a reference and a plant at a sampled period; :mod:`~control.sim.logs`
 reads and checks every log layout; :mod:`~control.sim.hand` is a simulated human hand pushing
-the tool.  Imports only :mod:`control.core` and :mod:`youbot_model`.
+the tool; :mod:`~control.sim.budget` estimates a log's memory before a run (held to the memory
+budget).  Imports only :mod:`control.core` and :mod:`youbot_model`.
 """
 
 from control.sim.logs import Log, jsonable, load_log

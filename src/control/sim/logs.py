@@ -51,7 +51,7 @@ import numpy as np
 import pinocchio as pin
 
 import youbot_model as ym
-from youbot_model.exceptions import LogError, OptionError
+from youbot_model.exceptions import LogError, NonFiniteError, OptionError
 from youbot_model.models import as_model
 from youbot_model.robots import YOUBOT
 
@@ -213,13 +213,25 @@ class Log:
         return int(bad[0]) if bad.size else self.n
 
     def check_finite(self, *fields: str, purpose: str = "") -> None:
-        """Raise :class:`LogError` naming the first sample (index and time [s]) whose ``t`` or
-        ``fields`` hold a NaN or an infinity, instead of stopping there without a word."""
+        """Raise :class:`~youbot_model.exceptions.NonFiniteError` naming the first sample (index
+        and time [s]) whose ``t`` or ``fields`` hold a NaN or an infinity, and its joint (the
+        column's name, for a field with one column per joint), instead of stopping there without
+        a word.  The message reads ``PATH: field 'q': non-finite value at sample K of N (t = T s),
+        joint NAME; PURPOSE``."""
         k = self.finite_samples(*fields)
-        if k < self.n:
-            bad = next((f for f in fields if not np.isfinite(self[f][k]).all()), "t")
-            need = f"; {purpose}" if purpose else ""
-            self._fail(bad, f"non-finite value at sample {k} of {self.n} (t = {float(self.t[k])!r} s){need}")
+        if k >= self.n:
+            return
+        bad = next((f for f in fields if not np.isfinite(self[f][k]).all()), "t")
+        joint = ""
+        if bad != "t":
+            row = np.asarray(self[bad][k]).reshape(-1)
+            j = int(np.flatnonzero(~np.isfinite(row))[0])
+            names = self.joint_names if row.size == len(self.joint_names) else ()
+            joint = f", joint {names[j]} (column {j})" if names else f", column {j}"
+        need = f"; {purpose}" if purpose else ""
+        where = ": ".join(p for p in (None if self.path is None else str(self.path), f"field '{bad}'") if p)
+        raise NonFiniteError(f"{where}: non-finite value at sample {k} of {self.n} (t = {float(self.t[k])!r} "
+                             f"s){joint}{need}")  # fmt: skip
 
     # ---------------------------------------------------------------- model
     def robot(self) -> pin.RobotWrapper:

@@ -44,6 +44,8 @@ import pinocchio as pin
 from control.core.adaptive import SUBNET_TORQUES
 from control.core.controller import check_period
 from control.core.saturation import begin_run, end_run
+from control.sim.budget import check_log_memory
+from youbot_model.budget import MEMORY_BUDGET
 from youbot_model.configuration import JointCoordinates
 from youbot_model.conventions import TOOL_FRAME
 from youbot_model.exceptions import OptionError
@@ -136,6 +138,11 @@ class SimConfig:
         weight_log_every: keep the weights every n-th period (they are large).
         divergence: joint error [rad] beyond which the run is declared unstable and stopped.
         progress: show a progress bar (None: only on a terminal).
+        memory_budget: the bound [bytes] on the log's estimated memory, the controller's logged
+            weights included (:func:`control.sim.budget.log_bytes`),
+            checked by :func:`simulate` before the run (``math.inf``, a tool's ``--force``:
+            none; default :data:`youbot_model.budget.MEMORY_BUDGET`, 2 GB: about 48 minutes at
+            1 kHz on the youBot).
     """
 
     duration: float
@@ -151,6 +158,7 @@ class SimConfig:
     progress: bool | None = None
     disturbances: Sequence[Disturbance] = field(default_factory=tuple)
     payloads: Sequence[PayloadEvent] = field(default_factory=tuple)
+    memory_budget: float = MEMORY_BUDGET
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.duration) and 0 < self.duration <= MAX_DURATION):
@@ -282,8 +290,18 @@ def simulate(
 
     Returns:
         :class:`SimResult`.
+
+    Raises:
+        OptionError: the log's estimated memory (:func:`control.sim.budget.log_bytes`) exceeds
+            ``config.memory_budget`` (checked before anything is run or allocated; the message
+            gives the estimate and the budget).
     """
     nv, nq = plant.nv, getattr(plant, "nq", plant.nv)
+    cfg = config
+    n_steps = math.ceil(cfg.duration / (cfg.period - cfg.jitter))
+    weights = getattr(controller, "weights_vector", None)  # logged every weight_log_every periods
+    check_log_memory(n_steps // cfg.log_every + 2, nv, cfg.duration, cfg.period, cfg.memory_budget,
+                     0 if weights is None else int(np.size(weights)), n_steps // cfg.weight_log_every + 1)
     coords = None if nq == nv else JointCoordinates(plant.true_model)  # continuous joints
     diff = None if coords is None else coords.difference
     if q0 is None:
@@ -294,8 +312,7 @@ def simulate(
     q0 = as_vector(q0, nq, "q0", "rad")
     dq0 = np.zeros(nv) if dq0 is None else as_vector(dq0, nv, "dq0", "rad/s")
     plant.reset(q0, dq0)
-    cfg, rng = config, np.random.default_rng(config.seed)
-    n_steps = math.ceil(cfg.duration / (cfg.period - cfg.jitter))
+    rng = np.random.default_rng(config.seed)
     logger = _Logger(n_steps, nv, cfg, controller, plant, coords)
     show = sys.stderr.isatty() if cfg.progress is None else cfg.progress
     bar = _progress(cfg.duration, show)

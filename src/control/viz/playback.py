@@ -61,6 +61,7 @@ with warnings.catch_warnings():  # meshcat 0.3.2 imports pyzmq's deprecated zmq.
 from control.sim.logs import Log, load_log
 from youbot_model.exceptions import OptionError, PortInUseError, YoubotError
 from youbot_model.files import atomic_write_text
+from youbot_model.lifetime import deferred_signals
 
 __all__ = [
     "ACTUAL_COLOR",
@@ -198,8 +199,7 @@ def draw(vis: meshcat.Visualizer, log: object, speed: float = 1.0, start: float 
         vis: a meshcat visualizer (connected to a server, or recording for :func:`static_html`).
         log: anything :func:`control.sim.logs.load_log` reads.
         speed: playback speed (1 = real time, 2 = twice as fast).
-        start, stop: simulated time window [s] (default: the whole log, up to its last finite
-            sample).
+        start, stop: simulated time window [s] (default: the whole log).
         fps: frame rate of the animation [1/s], at most 30 is useful; lowered when the log is
             coarser or the window would need more than :data:`MAX_FRAMES` frames.
         repetitions: how many times the animation plays.
@@ -210,11 +210,14 @@ def draw(vis: meshcat.Visualizer, log: object, speed: float = 1.0, start: float 
 
     Raises:
         LogError: the log lacks ``t``, ``q``, ``tool_pos`` or ``tool_pos_d``.
+        NonFiniteError: a time or joint position that is NaN or infinite (the message names the
+            sample's index, its time and the joint: the animation would stop there).
         OptionError: a speed, frame rate or window outside the log.
     """
     log = load_log(log)
     log.require("t", "q", purpose="for playback")
     log.require("tool_pos", *_reference(log), purpose="to draw the tool paths")
+    log.check_finite("q", purpose="the playback would stop there")
     ts, rate, m = _window(log, speed, start, stop, fps)
     robot = log.robot()
     model, gmodel = robot.model, robot.visual_model
@@ -405,8 +408,11 @@ class MeshcatServer:
         self._stderr = tempfile.TemporaryFile()
         cmd = [sys.executable, "-u", "-m", "control.viz.server", self.host, str(self.port or 0),
                str(os.getpid())]  # the server dies with this process
-        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=self._stderr,
-                                     stdin=subprocess.DEVNULL, env=env, start_new_session=True)  # fmt: skip
+        # an interrupt after the child exists but before `proc` names it would orphan the child
+        with deferred_signals():
+            self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=self._stderr,
+                                         stdin=subprocess.DEVNULL, env=env,
+                                         start_new_session=True)  # fmt: skip
         lines = self._read_lines(2, timeout)
         if lines and lines[0] == "error=port-in-use":
             self.stop()
@@ -511,8 +517,10 @@ def serve(log: object, port: int | None = None, zmq_url: str | None = None, host
 
     Without ``zmq_url``: start a server on ``host`` (loopback by default) and ``port`` (None: the
     first free from 7000), print its URL, play, and serve until Ctrl-C (SIGINT) or SIGTERM, or
-    until ``stop`` is set; then stop the server.  With ``zmq_url``: draw into that running server
-    (its scene is replaced), print its URL and return — the server keeps serving.
+    until ``stop`` is set; then stop the server (an interrupt is raised again once the server is
+    gone: the caller reports it, e.g. ``youbot play`` exits 130 or 143).  With ``zmq_url``: draw
+    into that running server (its scene is replaced), print its URL and return — the server keeps
+    serving.
 
     Args:
         log: anything :func:`control.sim.logs.load_log` reads.
@@ -525,16 +533,20 @@ def serve(log: object, port: int | None = None, zmq_url: str | None = None, host
         **options: of :func:`draw` (speed, start, stop, fps, repetitions).
 
     Returns:
-        0 after an interrupt or ``stop`` (or at once with ``zmq_url``); 1 if the server died.
+        0 after ``stop`` (or at once with ``zmq_url``); 1 if the server died.
 
     Raises:
         PortInUseError: ``port`` is taken.
         OptionError: nothing answers at ``zmq_url``; a bad playback option.
         LogError: a malformed log (checked before any server starts).
+        NonFiniteError: a NaN or infinite time or joint position (idem; as :func:`draw`).
+        KeyboardInterrupt: SIGINT or SIGTERM (the caller's exception if it installed handlers,
+            e.g. :class:`control.apps.signals.Interrupted`), after the server stopped.
     """
     out = out or sys.stdout
     log = load_log(log)
     log.require("t", "q", "tool_pos", *_reference(log), purpose="for playback")
+    log.check_finite("q", purpose="the playback would stop there")
     if zmq_url:
         web_url = _probe(zmq_url, connect_timeout)
         vis = _connect(zmq_url)
@@ -559,7 +571,7 @@ def serve(log: object, port: int | None = None, zmq_url: str | None = None, host
         return 1
     except KeyboardInterrupt:
         print("stopped", file=out, flush=True)
-        return 0
+        raise
     finally:
         server.stop()
         for signum, handler in (previous or {}).items():
@@ -571,9 +583,12 @@ def _sigterm_as_interrupt() -> dict[int, Any] | None:
 
     SIGINT is installed explicitly too: a process started in the background by a
     non-interactive shell inherits SIGINT *ignored*, and Python then keeps ignoring Ctrl-C.
-    Returns the previous handlers.
+    A caller's own SIGTERM handler (the ``youbot`` command's) is left in place.  Returns the
+    previous handlers.
     """
     if threading.current_thread() is not threading.main_thread():
+        return None
+    if signal.getsignal(signal.SIGTERM) not in (signal.SIG_DFL, None):
         return None
 
     def handler(signum: int, frame: object) -> None:

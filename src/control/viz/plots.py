@@ -5,7 +5,9 @@
     from control.viz.plots import plot_log
     files = plot_log("out/demo/log.npz", "out/demo/plots", formats=("png", "svg"))
 
-One figure per file (only those the log has the fields for):
+One figure per file (only those the log has the fields for), each written atomically (a
+temporary file in the same folder, then ``os.replace``: an interrupted write leaves the previous
+file as it was, never half a figure):
 
 =====================  ===================================================================
 file                   what (world frame; positions in mm as in the thesis, else SI)
@@ -43,6 +45,7 @@ import numpy as np
 from control.sim.logs import Log, load_log
 from youbot_model import dynamics
 from youbot_model.exceptions import LogError, OptionError, UnknownNameError
+from youbot_model.files import atomic_path
 
 if TYPE_CHECKING:  # matplotlib is imported when a figure is made (``youbot`` starts faster)
     from matplotlib.figure import Figure
@@ -107,7 +110,8 @@ def plot_log(log_or_path: object, out_dir: str | Path, formats: Sequence[str] = 
         _lean(fig)
         for fmt in formats:
             path = out / f"{name}.{fmt}"
-            fig.savefig(path, dpi=DPI)
+            with atomic_path(path) as tmp:  # a temporary file beside it, then os.replace
+                fig.savefig(tmp, dpi=DPI, format=fmt)
             written.append(path)
     if not written:
         raise LogError(f"no figure to draw: this {log.kind} log lacks the fields of {', '.join(figures)} "

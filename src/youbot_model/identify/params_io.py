@@ -19,7 +19,7 @@ import scipy.linalg
 import yaml
 
 from youbot_model import dynamics
-from youbot_model.exceptions import OptionError, ParameterError, YoubotError
+from youbot_model.exceptions import OptionError, ParameterError
 from youbot_model.identify.physical import pseudo_inertia
 from youbot_model.identify.result import IdentificationResult
 from youbot_model.params import ARM_LINK_NAMES, check_inertia, inertia_matrix, load_params, params_path
@@ -167,10 +167,9 @@ def write_params(result: IdentificationResult, path: str | Path, base_params: st
               "# rad, kg, kg*m^2, N*m, N*m*s/rad.  Links arm_link_1..5 and the joints' damping and friction\n"
               "# are identified; everything else is copied from the base parameter set.\n")  # fmt: skip
     text = header + yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=110)
-    path.write_text(text)
-    try:
-        load_params(path)
-    except YoubotError:
-        path.unlink()
-        raise
+    from youbot_model.files import atomic_path
+
+    with atomic_path(path) as tmp:  # an interrupted or refused write leaves the previous file
+        tmp.write_text(text)
+        load_params(tmp)
     return path

@@ -13,7 +13,12 @@ of the time per call of
   ``control_step_subnets`` with the per-subnet torques recorded; ``control_step_nn`` the loop
   step of ``adaptive-nn`` (the learned residual subnet, :data:`control.experiments.controllers.NN_OPTIONS`;
   headline ``nn_step_ratio`` = its median over ``control_step``'s, ``nn_torque_ratio`` the same
-  for the torque alone); ``control_step_python``
+  for the torque alone); ``control_step_thesis_fln`` the composed step with the thesis'
+  functional-link network (``thesis-fln``, :class:`~control.core.thesis_fln.ThesisFLNController`,
+  numpy; headline ``thesis_fln_step_ratio`` = its median over ``control_step_composed``'s,
+  ``thesis_fln_torque_ratio`` the same for ``torque_thesis_fln`` over ``torque``), timed in the
+  same run right after the regressor law's (:func:`~control.experiments.bench.fast.time_controller_steps`);
+  ``control_step_python``
   the composed step on the Python code (``fast=False``: no compiled kernel), the column
   "Python code" of the table, for the controller's, the guidance's and the plant's rows too;
 * ``guidance`` and ``torque`` alone, the Slotine–Li ``regressor``
@@ -72,8 +77,19 @@ flag), :mod:`~control.experiments.bench.cases` (the states and the timed objects
 10 joints against the bare Pinocchio calls it cannot avoid).
 """
 
+from control.experiments.bench.fast import CONTROLLER_STEPS, time_controller_steps
 from control.experiments.bench.machine import machine
 from control.experiments.bench.runner import QUANTITIES, report, run
 from control.experiments.bench.timing import NOISY_IQR, NOISY_P99, time_calls
 
-__all__ = ["NOISY_IQR", "NOISY_P99", "QUANTITIES", "machine", "report", "run", "time_calls"]
+__all__ = [
+    "CONTROLLER_STEPS",
+    "NOISY_IQR",
+    "NOISY_P99",
+    "QUANTITIES",
+    "machine",
+    "report",
+    "run",
+    "time_calls",
+    "time_controller_steps",
+]

@@ -1,7 +1,8 @@
 """The states the benchmark cycles through, and the objects it times (:class:`Case`).
 
 For one youBot variant (or any other arm, ``Case(..., robot=)``): the controllers (adaptive, with
-the subnet torques recorded, on the Python code, with the learned residual subnet), the guidance,
+the subnet torques recorded, on the Python code, with the learned residual subnet; the thesis'
+functional-link network, built on first use), the guidance,
 the loops, the plants, and a cycle of consistent states near the circles' start pose (away from
 singularities; another arm: the middle of its joint ranges): joint states, the Cartesian samples
 the guidance tracks (the tool's own pose moved by :data:`OFFSET`: a tracking error of ~1e-4 rad,
@@ -20,6 +21,7 @@ import youbot_model as ym
 from control.core.adaptive import AdaptiveController
 from control.core.guidance import JacobianGuidance
 from control.core.loop import CartesianLoop
+from control.core.thesis_fln import ThesisFLNController
 from control.core.trajectories import CartesianSample
 from control.experiments.controllers import NN_OPTIONS
 from control.experiments.setups import CIRCLE_START_DEG, arm_pose, range_center
@@ -57,20 +59,25 @@ class Case:
             ``(q_d, q̇_d, q̈_d)`` at each state; ``pm``: the PoE model (:mod:`youbot_model.poe`);
             the controllers (``ctrl``, ``ctrl_sub``, ``ctrl_py``, ``ctrl_nn``, ``ctrl_nn_py``), the
             guidance (``guidance``, ``guidance_py``), the loops (``loop``, ``loop_nn``) and the
-            plants (``plants``, ``plant_py``) that are timed.
+            plants (``plants``, ``plant_py``) that are timed; ``believed``: the model the
+            controllers start from (±50 % parameter error, seed 0); :attr:`ctrl_fln`: the thesis'
+            functional-link network on the same belief; ``youbot``: the model is a youBot variant
+            (no ``robot`` given).
     """
 
     def __init__(self, base: str, with_mujoco: bool, n_states: int = 1000, robot: Any = None,
                  tool: str | None = None):  # fmt: skip
         self.base = base
         self.N = N = n_states
+        self.youbot = robot is None
         self.robot = robot = ym.load(base) if robot is None else robot
         self.model = m = robot.model
         self.data = m.createData()
         self.nv = m.nv
         self.tool = tool = ym.tool_frame(robot, tool)  # gripper_tip for the youBot
         self.fid = m.getFrameId(tool)
-        believed = perturbed_model(m, 0.5, 0)
+        self.believed = believed = perturbed_model(m, 0.5, 0)
+        self._ctrl_fln: ThesisFLNController | None = None
         self.ctrl = AdaptiveController(m, init=believed, record_subnets=False)
         self.ctrl_sub = AdaptiveController(m, init=believed, record_subnets=True)
         mode = "arm" if base != "planar" else "freedoms"
@@ -120,6 +127,17 @@ class Case:
         self.plant_py = PinocchioPlant(robot, fast=False, tool_frame=tool)
         if with_mujoco:
             self.plants["mujoco"] = MuJoCoPlant(robot, tool_frame=tool)
+
+    @property
+    def ctrl_fln(self) -> ThesisFLNController | None:
+        """The thesis' functional-link network (:class:`~control.core.thesis_fln.ThesisFLNController`,
+        ``--controller thesis-fln``) starting from :attr:`believed`, subnet torques not recorded;
+        None on another arm than the youBot (the expansion grows fast with the joints: 5275
+        weights on the 5-joint youBot arm, about 1.9 million on a 7-joint Panda).  Built on first
+        use (its basis expansion is read from, or written to, the cache)."""
+        if self._ctrl_fln is None and self.youbot and self.pm is not None:
+            self._ctrl_fln = ThesisFLNController(self.model, init=self.believed, record_subnets=False)
+        return self._ctrl_fln
 
 
 def hold_torque(m: pin.Model, d: pin.Data, q: np.ndarray, dq: np.ndarray, q_t: np.ndarray) -> np.ndarray:

@@ -22,9 +22,11 @@ QUANTITIES = (
     ("control_step_composed", "  same, JacobianGuidance.update + .torque", None),
     ("control_step_subnets", "  same, subnet torques recorded (4 regressor calls)", None),
     ("control_step_nn", "  same, adaptive-nn (learned residual subnet)", None),
+    ("control_step_thesis_fln", "  same, thesis-fln (functional-link network, numpy)", None),
     ("guidance", "JacobianGuidance.update", None),
     ("torque", "AdaptiveController.torque", None),
     ("torque_nn", "  same, adaptive-nn (learned residual subnet)", None),
+    ("torque_thesis_fln", "ThesisFLNController.torque (numpy)", None),
     ("regressor", "Slotine-Li regressor", "regressor"),
     ("kinematics", "FK + Jacobian + dJ/dt*dq", "kinematics"),
     ("plant_step_pinocchio", "plant step 1 ms, Pinocchio", "plant_step"),
@@ -113,6 +115,14 @@ def _headline(res: dict[str, Any]) -> dict[str, Any]:
         out[f"{prefix}control_step_nn_us_median"] = f["control_step_nn"]["median_us"]
         out[f"{prefix}nn_step_ratio"] = f["control_step_nn"]["median_us"] / f["control_step"]["median_us"]
         out[f"{prefix}nn_torque_ratio"] = f["torque_nn"]["median_us"] / f["torque"]["median_us"]
+        if "control_step_thesis_fln" in f:  # the thesis' functional-link network (thesis-fln)
+            for key in ("control_step_thesis_fln", "torque_thesis_fln"):
+                out[f"{prefix}{key}_us_median"] = f[key]["median_us"]
+                out[f"{prefix}{key}_us_p99"] = f[key]["p99_us"]
+            out[f"{prefix}thesis_fln_step_ratio"] = (f["control_step_thesis_fln"]["median_us"]
+                                                     / f["control_step_composed"]["median_us"])  # fmt: skip
+            out[f"{prefix}thesis_fln_torque_ratio"] = (f["torque_thesis_fln"]["median_us"]
+                                                       / f["torque"]["median_us"])  # fmt: skip
         if ref is not None:
             out[f"{prefix}reference_step_us_median"] = ref["control_step"]["median_us"]
             out[f"{prefix}speedup_vs_reference"] = (ref["control_step"]["median_us"]

@@ -236,16 +236,23 @@ def load_doc(path: str | Path) -> dict[str, Any]:
     well-formed (``youbot faults --from-json`` judges it: nothing checked, exit status 1).
 
     Raises:
-        LogError: the file is not JSON, or a field is missing or of the wrong kind (the message
+        LogError: the file is not UTF-8 JSON, or a field is missing or of the wrong kind (the message
             names the file and the field, e.g. ``matrices[0].runs[3].passed``).
         OSError: the file cannot be read.
     """
     path = Path(path)
-    text = path.read_text()
+    data = path.read_bytes()
+    try:
+        text = data.decode("utf-8-sig")  # (a UTF-8 byte-order mark is allowed)
+    except UnicodeDecodeError as exc:
+        raise LogError(f"not UTF-8 text (byte {exc.start}: {data[exc.start:exc.start + 1]!r}); expected a "
+                       "faults.json written by youbot faults", path) from None
     try:
         doc = json.loads(text)
-    except json.JSONDecodeError as exc:
+    except ValueError as exc:  # (JSONDecodeError; an integer of too many digits)
         raise LogError(f"not JSON ({exc}); expected a faults.json written by youbot faults", path) from None
+    except RecursionError:
+        raise LogError("not a faults.json: JSON nested too deeply", path) from None
     if not isinstance(doc, dict):
         kinds = {list: "array", str: "string", int: "number", float: "number", bool: "boolean"}
         got = kinds.get(type(doc), "null")

@@ -5,6 +5,11 @@ as the command line writes them (:func:`parse_values`).
 Every value is checked against its axis' range and rounded (:func:`canonical`) before it becomes
 part of a run, so a run's id (:attr:`RunSpec.run_id`, a hash of its parameters) is the same in
 every sweep, on every machine.
+
+A design is held to a budget before it is built (:func:`check_design`): at most
+:data:`MAX_RUNS` runs (a grid's size is the product of its axes' lengths, computed without
+listing the grid; ``--sample N`` is N) and an estimated run time (:func:`estimated_seconds`, on
+one CPU) of at most :data:`TIME_BUDGET`; ``force=True`` (the tool's ``--force``) goes past both.
 """
 
 from __future__ import annotations
@@ -20,11 +25,13 @@ from typing import Any
 
 import numpy as np
 
+from youbot_model.budget import format_count, format_duration
 from youbot_model.exceptions import OptionError, UnknownNameError
 
-__all__ = ["AXES", "COLUMNS", "DEFAULT_AXES", "DEFAULT_SETTINGS", "GAINS", "LOG_AXES", "MAP_AXES", "RESULTS",
-           "SETTINGS", "RunSpec", "Span", "canonical", "grid", "parse_values", "random_design",
-           "unique_specs"]
+__all__ = ["AXES", "COLUMNS", "DEFAULT_AXES", "DEFAULT_SETTINGS", "GAINS", "LOG_AXES", "MAP_AXES", "MAX_RUNS",
+           "MAX_SPAN_COUNT", "RESULTS", "RUN_COST_S", "SETTINGS", "STEP_COST_S", "TIME_BUDGET", "RunSpec",
+           "Span", "canonical", "check_design", "design_size", "estimated_seconds", "grid", "parse_values",
+           "random_design", "unique_specs"]
 
 #: The feedback shapes a sweep compares.
 GAINS = ("inertia", "diagonal", "constant")
@@ -197,6 +204,96 @@ def _settings(settings: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+# ------------------------------------------------------------------------------- budget
+
+#: Most runs a design may have (checked before it is built; ``force`` goes past it).
+MAX_RUNS = 100_000
+#: Most estimated run time [s] of a design, on one CPU (24 h; ``force`` goes past it).
+TIME_BUDGET = 86400.0
+#: Most values of one grid axis, ``LO:HI:N`` (checked by :func:`parse_values`): listing 1e9 values
+#: already takes 8 GB of float64, far past the memory budget, and the run budget refuses much
+#: fewer unless ``force``; a larger N is a typo (and a count of hundreds of digits overflows a float).
+MAX_SPAN_COUNT = 10**9
+#: Estimated time of one control period of a run [s]: the Pinocchio plant with the adaptive
+#: controller took 130–280 µs per period (2 s runs, 1 and 2.5 ms, inertia and diagonal gains,
+#: on a loaded 2-core machine); MuJoCo about twice that.
+STEP_COST_S = 2e-4
+#: Estimated fixed time of one run [s] (the model, the controller and its gains).
+RUN_COST_S = 0.05
+
+
+def _axis_size(values: Any) -> int:
+    """How many values an axis has in a grid (a :class:`Span`'s count, without listing it)."""
+    if isinstance(values, Span):
+        return max(int(values.n), 0)
+    if isinstance(values, (str, int, float)):
+        return 1
+    return len(tuple(values))
+
+
+def design_size(axes: Mapping[str, Any] | None = None, sample: int | None = None) -> int:
+    """The number of runs of a design before duplicates are dropped: ``sample`` (a random
+    design), else the grid's size, the product of its axes' lengths (:data:`DEFAULT_AXES` for
+    those not given), computed without listing the grid."""
+    if sample is not None:
+        return int(sample)
+    return math.prod(_axis_size(v) for v in _axes(axes).values())
+
+
+def _mean_inverse_period(values: Any) -> float:
+    """The mean of 1/T [1/s] over the period axis' values: of a list, of a grid's values, or
+    of the distribution a random design draws a :class:`Span` from."""
+    if not isinstance(values, Span):
+        vals = (values,) if isinstance(values, (int, float)) else tuple(values)
+        return sum(1.0 / float(v) for v in vals) / len(vals) if vals else 0.0
+    lo, hi = float(values.lo), float(values.hi)
+    if not (math.isfinite(lo) and lo > 0 and hi >= lo):
+        return math.inf
+    if hi == lo:
+        return 1.0 / lo
+    return (1.0 / lo - 1.0 / hi) / math.log(hi / lo) if values.log else math.log(hi / lo) / (hi - lo)
+
+
+def estimated_seconds(axes: Mapping[str, Any] | None = None, sample: int | None = None,
+                      duration_s: float = DEFAULT_SETTINGS["duration_s"]) -> float:  # fmt: skip
+    """The design's estimated run time [s] on one CPU: runs × (:data:`RUN_COST_S` +
+    ``duration_s`` × mean(1/T) × :data:`STEP_COST_S`), the mean over the period axis (its grid
+    values, or the distribution ``sample`` draws from)."""
+    ax = _axes(axes)
+    inverse = _mean_inverse_period(ax["period_s"])
+    return design_size(axes, sample) * (RUN_COST_S + float(duration_s) * inverse * STEP_COST_S)
+
+
+def check_design(axes: Mapping[str, Any] | None = None, sample: int | None = None, force: bool = False,
+                 **settings: Any) -> None:  # fmt: skip
+    """Refuse a design over the budget before it is built: more than :data:`MAX_RUNS` runs,
+    or an estimated run time (:func:`estimated_seconds`) above :data:`TIME_BUDGET`.
+
+    Args:
+        axes: the axes as :func:`grid` takes them; sample: the runs of a random design (None: the
+            grid).
+        force: go past the budget (the tool's ``--force``).
+        **settings: ``duration_s`` (default :data:`DEFAULT_SETTINGS`) and the other settings.
+
+    Raises:
+        OptionError: the count or the time over the budget; the message gives both figures and
+            the budget.
+    """
+    if force:
+        return
+    n = design_size(axes, sample)
+    what = f"--sample {format_count(n)}" if sample is not None else "the grid"
+    if n > MAX_RUNS:
+        raise OptionError(f"{what}: {format_count(n, exact_below=1e6)} runs, more than the budget of "
+                          f"{MAX_RUNS} runs (--force goes past it)")  # fmt: skip
+    duration = float(settings.get("duration_s", DEFAULT_SETTINGS["duration_s"]))
+    seconds = estimated_seconds(axes, sample, duration)
+    if not seconds <= TIME_BUDGET:
+        raise OptionError(f"{what}: {format_count(n)} runs of duration {duration:g} s are estimated at "
+                          f"{format_duration(seconds)} of run time (one CPU), more than the "
+                          f"{format_duration(TIME_BUDGET)} budget (--force goes past it)")  # fmt: skip
+
+
 def unique_specs(specs: Iterable[RunSpec]) -> list[RunSpec]:
     """``specs`` without repeated runs (the same :attr:`RunSpec.run_id`), in their order."""
     seen: set[str] = set()
@@ -208,19 +305,22 @@ def unique_specs(specs: Iterable[RunSpec]) -> list[RunSpec]:
     return out
 
 
-def grid(axes: Mapping[str, Any] | None = None, **settings: Any) -> list[RunSpec]:
+def grid(axes: Mapping[str, Any] | None = None, force: bool = False, **settings: Any) -> list[RunSpec]:
     """Every combination of the axes' values, in a fixed order (:data:`AXES`, last fastest).
 
     Args:
         axes: per axis of :data:`AXES`, a sequence of values or a :class:`Span` (with a count);
             the axes not given take :data:`DEFAULT_AXES`.
+        force: go past the budget of :func:`check_design` (checked first).
         **settings: ``duration_s``, ``divergence_rad``, ``chatter_limit`` (default
             :data:`DEFAULT_SETTINGS`).
 
     Raises:
-        OptionError, UnknownNameError: a value outside its axis' range, an unknown name.
+        OptionError, UnknownNameError: a value outside its axis' range, an unknown name, a
+            design over the budget.
     """
     ax, st = _axes(axes), _settings(settings)
+    check_design(axes, force=force, **st)
     lists = []
     for name in AXES:
         values = ax[name].values() if isinstance(ax[name], Span) else tuple(ax[name])
@@ -231,14 +331,16 @@ def grid(axes: Mapping[str, Any] | None = None, **settings: Any) -> list[RunSpec
     return unique_specs(RunSpec(**dict(zip(AXES, combo, strict=True)), **st) for combo in combos)
 
 
-def random_design(n: int, axes: Mapping[str, Any] | None = None, seed: int = 0,
+def random_design(n: int, axes: Mapping[str, Any] | None = None, seed: int = 0, force: bool = False,
                   **settings: Any) -> list[RunSpec]:  # fmt: skip
     """``n`` runs drawn with ``numpy.random.default_rng(seed)``: a :class:`Span` axis from its
     range (log-uniform when geometric), a sequence axis uniformly among its values.  The same
-    arguments give the same runs; duplicates are dropped (so fewer than ``n`` may remain)."""
-    if not (isinstance(n, int) and n >= 1):
+    arguments give the same runs; duplicates are dropped (so fewer than ``n`` may remain).
+    The budget of :func:`check_design` is checked first (``force`` goes past it)."""
+    if isinstance(n, bool) or not (isinstance(n, int) and n >= 1):
         raise OptionError(f"sample: expected a number of runs >= 1, got {n!r}")
     ax, st = _axes(axes), _settings(settings)
+    check_design(axes, sample=n, force=force, **st)
     for name in AXES:  # check the values and ranges before drawing
         vals = ax[name]
         if isinstance(vals, Span):
@@ -286,6 +388,9 @@ def parse_values(text: str, axis: str) -> tuple[Any, ...] | Span:
             raise OptionError(f"{axis}: expected LO:HI[:N[:log|lin]], got {text!r}") from None
         if len(parts) == 3 and n < 1:
             raise OptionError(f"{axis}: expected a count N >= 1 in LO:HI:N, got {text!r}")
+        if n > MAX_SPAN_COUNT:
+            raise OptionError(f"{axis}: expected a count N of at most {MAX_SPAN_COUNT} in "
+                              f"LO:HI:N, got N = {format_count(n)}")  # fmt: skip
         log = (axis in LOG_AXES) if spacing is None else spacing == "log"
         for v in (lo, hi):
             _check_value(axis, v)

@@ -7,7 +7,9 @@ locked for the sweep's whole life (:class:`~control.experiments.sweep.table.Tabl
 sweep on it fails at once.
 
 Local runs go to a pool of fresh ``spawn`` interpreters that ignore SIGINT and die with the sweep
-(:func:`youbot_model.lifetime.die_with_parent`): Ctrl-C reaches the sweep only.  When the sweep
+(:func:`youbot_model.lifetime.die_with_parent`): Ctrl-C reaches the sweep only.  The pool's
+start-up is a critical section (:func:`youbot_model.lifetime.deferred_signals`): a signal that
+arrives while the workers are being started is acted on once they all are.  When the sweep
 is interrupted (any ``BaseException`` while it waits: ``KeyboardInterrupt``, or the exception a
 caller's SIGTERM handler raises), the runs in progress are dropped: the workers are killed at
 once (none is waited for, so a worker stuck on its result pipe cannot hang the sweep), the
@@ -28,6 +30,7 @@ from control.experiments.sweep.design import RunSpec, unique_specs
 from control.experiments.sweep.run import check_spec, run_one
 from control.experiments.sweep.table import TableLock, TableWriter, read_table
 from youbot_model.exceptions import OptionError
+from youbot_model.lifetime import deferred_signals
 
 __all__ = ["SweepResult", "run_sweep"]
 
@@ -147,7 +150,12 @@ def _worker_init() -> None:
 
 def _kill_workers(others: set[Any]) -> None:
     """Kill this process' multiprocessing children that are not in ``others`` (the pool's
-    workers) and reap them."""
+    workers) and reap them.
+
+    A worker is in ``multiprocessing.active_children()`` from the end of its ``Process.start``;
+    a worker whose process exists but whose start has not returned is never seen here because
+    the pool start-up is a critical section (:func:`_run_processes`): no signal's exception can
+    arrive in between."""
     import multiprocessing
 
     children = [p for p in multiprocessing.active_children() if p not in others]
@@ -168,13 +176,22 @@ def _run_processes(todo: Sequence[RunSpec], workers: int, accept: Callable[[dict
                                mp_context=multiprocessing.get_context("spawn"))  # fmt: skip
     futures: list[Any] = []
     try:
-        # the workers start blocking SIGINT (inherited), so a Ctrl-C while one starts does not
-        # reach it before its initializer ignores SIGINT; the sweep gets it once unblocked
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        try:
-            futures = [pool.submit(run_one, s) for s in todo]
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        # The submits start the workers.  Starting one is several steps (spawn the interpreter,
+        # write its preparation data down a pipe, register it as a child and in the pool): the
+        # exception of a SIGINT/SIGTERM handler raised between them would leave a child that reads
+        # a truncated pipe and prints "EOFError: Ran out of input" on the shared stderr, or one
+        # that `_kill_workers` cannot see.  So the start-up is a critical section: a signal is
+        # delivered once every worker is started and registered (a Python-level deferral, since
+        # Python runs the handler in the main thread whichever thread the kernel picked).
+        # The workers also start with SIGINT blocked (the mask is inherited), so the terminal's
+        # Ctrl-C (sent to the whole process group) does not reach one before its initializer
+        # ignores SIGINT; the sweep gets it once its own mask is restored.
+        with deferred_signals():
+            old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+            try:
+                futures = [pool.submit(run_one, s) for s in todo]
+            finally:
+                signal.pthread_sigmask(signal.SIG_SETMASK, old)
         for fut in as_completed(futures):
             try:
                 row = fut.result()

@@ -19,7 +19,7 @@ import csv
 import fcntl
 import io
 import os
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -72,19 +72,33 @@ def read_table(path: str | Path, repair: bool = False) -> list[dict[str, Any]]:
     without them (atomically), ready to be appended to.
 
     Raises:
-        TableError: the header is not :data:`COLUMNS`.
+        TableError: the file is not UTF-8 text, holds a NUL byte, or its header is not
+            :data:`COLUMNS` (a file of one line cut short must be the start of the header).
     """
     path = Path(path)
     if not path.exists() or path.stat().st_size == 0:
         return []
-    with open(path, encoding="utf-8", newline="") as f:
-        text = f.read()
+    data = path.read_bytes()
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise TableError(f"{path}: not a sweep table (not UTF-8 text: byte {exc.start} is "
+                         f"{data[exc.start:exc.start + 1]!r}); use another --table") from None
+    if "\x00" in text:
+        raise TableError(f"{path}: not a sweep table (a NUL byte); use another --table")
     clean = text.endswith("\n")
     lines = text.splitlines(keepends=True)
     if not clean:  # the last line was being written when the sweep stopped
         lines = lines[:-1]
+    header_line = table_line(dict(zip(COLUMNS, COLUMNS, strict=True)))
+    if not lines and not header_line.startswith(text):  # not even the start of a header
+        raise TableError(f"{path}: not a sweep table (its first line is not a table's header: "
+                         f"{text[:40]!r}); use another --table")  # fmt: skip
     rows, seen = [], set()
-    header = next(csv.reader(lines[:1]), None)
+    try:
+        header = next(csv.reader(lines[:1]), None)
+    except csv.Error as exc:
+        raise TableError(f"{path}: not a sweep table ({exc}); use another --table") from None
     if header is None:
         if not clean and repair:
             path.write_text("", encoding="utf-8")
@@ -92,7 +106,7 @@ def read_table(path: str | Path, repair: bool = False) -> list[dict[str, Any]]:
     if tuple(header) != COLUMNS:
         raise TableError(f"{path}: not a sweep table of this version (its columns differ); "
                          "use another --table")  # fmt: skip
-    for fields in csv.reader(lines[1:]):
+    for fields in _records(lines[1:]):
         try:
             if len(fields) != len(COLUMNS):
                 raise ValueError("fields")
@@ -106,9 +120,21 @@ def read_table(path: str | Path, repair: bool = False) -> list[dict[str, Any]]:
         seen.add(row["run_id"])
         rows.append(row)
     if repair and not clean:
-        header_line = table_line(dict(zip(COLUMNS, COLUMNS, strict=True)))
         atomic_write_text(path, header_line + "".join(table_line(r) for r in rows))
     return rows
+
+
+def _records(lines: list[str]) -> Iterator[list[str]]:
+    """The CSV records of ``lines``; one that the reader refuses (a field over its size limit) is
+    an empty record (dropped as a cut-off line)."""
+    reader = csv.reader(lines)
+    while True:
+        try:
+            yield next(reader)
+        except StopIteration:
+            return
+        except csv.Error:
+            yield []
 
 
 class TableBusyError(OptionError):

@@ -94,7 +94,7 @@ def record_hand_guided(robot: pin.RobotWrapper, plant: str = "pinocchio", q0: ob
     # no goal: q_d is the start pose and is ignored; 10 rad (more than any joint's range) turns
     # the divergence test on q_d − q off
     config = SimConfig(duration=duration, period=period, jitter=jitter, seed=seed, divergence=10.0,
-                       progress=progress)  # fmt: skip
+                       progress=progress, memory_budget=memory_budget)  # fmt: skip
     res = simulate(guided, GravityCompensation(model), Hold(q0), config, q0=q0)
     log = {**res.log, **guided.log()}
     F = np.linalg.norm(log["hand_force"], axis=1)

@@ -74,7 +74,7 @@ def replay(traj: TaughtTrajectory, robot: pin.RobotWrapper, plant: str = "pinocc
     check_memory(run / period, BYTES_PER_SAMPLE, f"replay of {run:.6g} s (time scale {traj.scale:.4g}) at "
                  f"period {period:g} s (control periods)", memory_budget)  # fmt: skip
     config = SimConfig(duration=traj.duration + SETTLE, period=period, seed=seed, progress=progress,
-                       **sim_options)  # fmt: skip
+                       memory_budget=memory_budget, **sim_options)  # fmt: skip
     return simulate(make_plant(plant, robot), ctrl, traj, config, q0=traj.sample(0.0).q)
 
 
@@ -164,7 +164,8 @@ def run_teach(plant: str = "pinocchio", controller: str = "adaptive", period: fl
     its metrics the replay's plus ``hand_*`` of the recording."""
     robot = ym.load("fixed", params)
     rec = record_hand_guided(robot, plant, duration=duration or TEACH_DURATION, period=period, seed=seed,
-                             progress=progress, jitter=jitter)  # fmt: skip
+                             progress=progress, jitter=jitter,
+                             memory_budget=sim_options.get("memory_budget", MEMORY_BUDGET))  # fmt: skip
     t_rec, q_rec = rec.log["t"], rec.log["q"]
     res, _ = repeat(t_rec, q_rec, robot, plant, period, perturb, seed, controller=controller, jitter=jitter,
                     progress=progress, **sim_options)  # fmt: skip
