@@ -71,6 +71,28 @@ def _holds_lock(table: Path, pid: int) -> bool:
         return False
 
 
+def _end(proc: subprocess.Popen, seen: set[int], counts: dict, what: str, timeout: float) -> bytes:
+    """Wait for the interrupted ``proc`` (it must end within ``timeout`` [s]) and for every
+    descendant ``seen`` while it ran (within 5 s); kill and fail on any left.  Counts the
+    children seen and left; returns ``proc``'s stderr."""
+    try:
+        _, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        pytest.fail(f"{what}: hung after the signal")
+    gone_by = time.monotonic() + 5.0
+    while time.monotonic() < gone_by and any(alive(p) for p in seen):
+        time.sleep(0.05)
+    left = [p for p in seen if alive(p)]
+    for p in left:
+        os.kill(p, signal.SIGKILL)
+    counts["children_seen"] += len(seen)
+    counts["children_left"] += len(left)
+    assert not left, f"{what}: processes left behind: {left}"
+    return err
+
+
 def check_table(path: Path) -> int:
     """The table has a header, complete lines only, the right fields, no duplicate run id: its
     number of rows."""
@@ -123,21 +145,7 @@ def test_interrupted_sweeps_leave_no_child_and_a_consistent_table(tmp_path):
                     os.killpg(proc.pid, signal.SIGINT)
             else:
                 os.kill(proc.pid, signal.SIGTERM)  # `kill PID`: the sweep alone
-        try:
-            _, err = proc.communicate(timeout=30)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.communicate()
-            pytest.fail(f"interrupt {i}: the sweep hung after {sig.name}")
-        gone_by = time.monotonic() + 5.0
-        while time.monotonic() < gone_by and any(alive(p) for p in seen):
-            time.sleep(0.05)
-        left = [p for p in seen if alive(p)]
-        for p in left:
-            os.kill(p, signal.SIGKILL)
-        counts["children_seen"] += len(seen)
-        counts["children_left"] += len(left)
-        assert not left, f"interrupt {i} ({sig.name}): processes left behind: {left}"
+        err = _end(proc, seen, counts, f"sweep {i} ({sig.name})", timeout=30)
         text = err.decode()
         if not sent:  # it had ended before the signal was due
             counts["finished_first"] += 1
@@ -303,21 +311,7 @@ def test_every_tool_stops_on_a_signal_with_one_line_and_no_child(tool, tmp_path)
             if double:
                 time.sleep(rng.uniform(0.0, 0.2))
                 _send(proc.pid, sig)
-        try:
-            _, err = proc.communicate(timeout=60)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.communicate()
-            pytest.fail(f"{tool} {i}: hung after {sig.name}")
-        gone_by = time.monotonic() + 5.0
-        while time.monotonic() < gone_by and any(alive(p) for p in seen):
-            time.sleep(0.05)
-        left = [p for p in seen if alive(p)]
-        for p in left:
-            os.kill(p, signal.SIGKILL)
-        counts["children_seen"] += len(seen)
-        counts["children_left"] += len(left)
-        assert not left, f"{tool} {i} ({sig.name}): processes left behind: {left}"
+        err = _end(proc, seen, counts, f"{tool} {i} ({sig.name})", timeout=60)
         text = err.decode()
         assert "Traceback" not in text, text
         if not sent:  # it had ended before the signal was due

@@ -30,7 +30,8 @@ import pinocchio as pin
 from youbot_model.exceptions import RobotMismatchError
 from youbot_model.models import as_model
 
-__all__ = ["ANGLE_TOLERANCE", "PLACEMENT_TOLERANCE", "check_same_robot", "kinematic_difference"]
+__all__ = ["ANGLE_TOLERANCE", "PLACEMENT_TOLERANCE", "believed_parameters", "check_same_robot",
+           "kinematic_difference"]  # fmt: skip
 
 #: Largest difference [m] of two joint placements' translations on the same robot.
 PLACEMENT_TOLERANCE = 1e-6
@@ -125,3 +126,44 @@ def check_same_robot(model: object, other: object, name: str = "model",
         raise RobotMismatchError(f"{name}: describes another robot than {reference}: {problem} "
                                  "(a believed model may differ in its inertial parameters, not in "
                                  "its joints or kinematics)")  # fmt: skip
+
+
+def believed_parameters(model: pin.Model, init: object,
+                        names: tuple[str, ...] = ("nominal", "zero")
+                        ) -> tuple[pin.Model, np.ndarray]:  # fmt: skip
+    """A controller's belief from its ``init`` argument: (the model its gains are designed on,
+    the inertial parameters π it starts from: 10 per body, kg, kg·m, kg·m², Pinocchio's order).
+
+    Args:
+        model: the controller's model (kinematics, limits).
+        init: ``"nominal"`` (``model``'s own parameters), ``"zero"`` (π = 0, gains on ``model``),
+            a model (or an object with a ``.model``) of the same robot (:func:`check_same_robot`:
+            its inertias may differ), or a vector of ``10 × nbodies`` finite parameters.
+        names: the names ``init`` may take (a controller without ``"zero"`` leaves it out).
+
+    Raises:
+        UnknownNameError: ``init`` is a name not in ``names``.
+        RobotMismatchError: ``init`` is another robot's model.
+        ShapeError: another joint count, or a parameter vector of the wrong size or not finite.
+    """
+    from youbot_model import dynamics
+    from youbot_model.exceptions import ShapeError, UnknownNameError
+
+    if isinstance(init, str):
+        if init in names and init == "nominal":
+            return model, dynamics.parameter_vector(model)
+        if init in names and init == "zero":
+            return model, np.zeros(dynamics.n_parameters(model))
+        raise UnknownNameError("init", init, (*names, "<pinocchio.Model>", "<vector>"))
+    if not isinstance(init, pin.Model) and isinstance(getattr(init, "model", None), pin.Model):
+        init = as_model(init, "init")  # a RobotWrapper of the believed robot
+    if isinstance(init, pin.Model):
+        if init.nv != model.nv or init.njoints != model.njoints:
+            raise ShapeError(f"init model: expected {model.nv} joints, got {init.nv}")
+        check_same_robot(model, init, "init", "the controller's model")  # inertias may differ
+        return init, dynamics.parameter_vector(init)
+    pi = np.asarray(init, dtype=np.float64)
+    n = dynamics.n_parameters(model)
+    if pi.shape != (n,) or not np.isfinite(pi).all():
+        raise ShapeError(f"init: expected {n} finite parameters (10 per body), got shape {pi.shape}")
+    return model, pi.copy()

@@ -59,9 +59,8 @@ from control.core.controller import StepInfo, TorqueController
 from control.core.gains import SHAPINGS, GainDesign, adaptation_gains, design_gains, parameter_scales
 from control.core.residual import ResidualSubnet
 from youbot_model import dynamics
-from youbot_model.compare import check_same_robot
-from youbot_model.exceptions import OptionError, ShapeError, UnknownNameError
-from youbot_model.models import as_model
+from youbot_model.compare import believed_parameters
+from youbot_model.exceptions import OptionError, UnknownNameError
 from youbot_model.validation import is_real
 
 __all__ = ["STRUCTURES", "SUBNETS", "SUBNET_TORQUES", "SUBNET_TORQUES_NN", "AdaptiveController",
@@ -118,7 +117,7 @@ class AdaptiveController(ResidualSubnet, TorqueController):
                 raise OptionError(f"{name}: expected a finite number >= 0, got {v!r}")
         if opt.coulomb_width <= 0 or not np.isfinite(opt.coulomb_width):
             raise OptionError(f"coulomb_width: expected a positive width [rad/s], got {opt.coulomb_width!r}")
-        self._gain_model, pi0 = self._initial_parameters(m, init)
+        self._gain_model, pi0 = believed_parameters(m, init)
         self._gain_data, gm = self._gain_model.createData(), self._gain_model
         w = default_bandwidth(opt.period) if opt.bandwidth is None else opt.bandwidth
         self.gains: GainDesign = design_gains(w, opt.zeta, opt.period, shaping=opt.shaping, model=m)
@@ -167,26 +166,6 @@ class AdaptiveController(ResidualSubnet, TorqueController):
             self._arm_gains = arm_gains(self._gain_model, o.period, self.gains.bandwidth, o.zeta,
                                         damping_shaping=o.damping_shaping)  # fmt: skip
         return self._arm_gains
-
-    def _initial_parameters(self, model: pin.Model, init: object) -> tuple[pin.Model, np.ndarray]:
-        if isinstance(init, str):
-            if init == "nominal":
-                return model, dynamics.parameter_vector(model)
-            if init == "zero":
-                return model, np.zeros(dynamics.n_parameters(model))
-            raise UnknownNameError("init", init, ("nominal", "zero", "<pinocchio.Model>", "<vector>"))
-        if not isinstance(init, (str, pin.Model)) and isinstance(getattr(init, "model", None), pin.Model):
-            init = as_model(init, "init")  # a RobotWrapper of the believed robot
-        if isinstance(init, pin.Model):
-            if init.nv != model.nv or init.njoints != model.njoints:
-                raise ShapeError(f"init model: expected {model.nv} joints, got {init.nv}")
-            check_same_robot(model, init, "init", "the controller's model")  # inertias may differ
-            return init, dynamics.parameter_vector(init)
-        pi = np.asarray(init, dtype=np.float64)
-        n = dynamics.n_parameters(model)
-        if pi.shape != (n,) or not np.isfinite(pi).all():
-            raise ShapeError(f"init: expected {n} finite parameters (10 per body), got shape {pi.shape}")
-        return model, pi.copy()
 
     def _hot_path_setup(self) -> None:
         """Buffers and constants of :meth:`torque` (no per-step allocation beyond its results).

@@ -50,9 +50,8 @@ from control.core.thesis_fln.bases import SUBNET_NAMES, Bases
 from control.core.thesis_fln.cache import load_expansion
 from control.core.thesis_fln.gains import FLNGains, fln_adaptation_gains
 from youbot_model import dynamics, poe
-from youbot_model.compare import check_same_robot
-from youbot_model.exceptions import OptionError, ShapeError, UnknownNameError
-from youbot_model.models import as_model
+from youbot_model.compare import believed_parameters
+from youbot_model.exceptions import OptionError, UnknownNameError
 from youbot_model.validation import is_real
 
 __all__ = ["FLNOptions", "ThesisFLNController"]
@@ -130,7 +129,7 @@ class ThesisFLNController(TorqueController):
             raise UnknownNameError("option", sorted(unknown)[0], sorted(names))
         self.options = opt = FLNOptions(**options)  # type: ignore[arg-type]
         self._check_options(opt)
-        gm, pi0 = self._belief(m, init)
+        gm, pi0 = believed_parameters(m, init, names=("nominal",))
         self._gain_model, self._gain_data = gm, gm.createData()
         pm = poe.extract(m, tool_frame=m.frames[m.nframes - 1].name)
         expansion, self.from_cache = load_expansion(pm, opt.cache_dir)
@@ -198,26 +197,6 @@ class ThesisFLNController(TorqueController):
             raise UnknownNameError("friction_init", opt.friction_init, ("zero", "nominal"))
         if opt.friction_velocity not in ("desired", "measured"):
             raise UnknownNameError("friction_velocity", opt.friction_velocity, ("desired", "measured"))
-
-    @staticmethod
-    def _belief(model: pin.Model, init: object) -> tuple[pin.Model, np.ndarray]:
-        """(the believed model for the gains, its inertial parameters π) from ``init``."""
-        if isinstance(init, str):
-            if init == "nominal":
-                return model, dynamics.parameter_vector(model)
-            raise UnknownNameError("init", init, ("nominal", "<pinocchio.Model>", "<vector>"))
-        if not isinstance(init, pin.Model) and isinstance(getattr(init, "model", None), pin.Model):
-            init = as_model(init, "init")
-        if isinstance(init, pin.Model):
-            if init.nv != model.nv or init.njoints != model.njoints:
-                raise ShapeError(f"init model: expected {model.nv} joints, got {init.nv}")
-            check_same_robot(model, init, "init", "the controller's model")
-            return init, dynamics.parameter_vector(init)
-        pi = np.asarray(init, dtype=np.float64)
-        k = dynamics.n_parameters(model)
-        if pi.shape != (k,) or not np.isfinite(pi).all():
-            raise ShapeError(f"init: expected {k} finite parameters (10 per body), got shape {pi.shape}")
-        return model, pi.copy()
 
     def _views(self) -> None:
         """``self.W[subnet]``: (n_basis, n) views into :attr:`weights_vector` (updated in place)."""
