@@ -488,3 +488,35 @@ def test_an_interrupted_command_in_process_gives_back_the_previous_handlers(caps
     assert cli.main(["info"]) == 143
     assert capsys.readouterr().err.splitlines() == ["youbot info: interrupted (SIGTERM)"]
     assert {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)} == before
+
+
+SWALLOWED = """
+import os, signal, sys, time, weakref
+from control.apps.signals import Interrupted, install
+install()
+class Thing:
+    pass
+thing = Thing()
+def callback(ref):  # the signal's handler runs in here, where Python cannot propagate its exception
+    os.kill(os.getpid(), signal.SIGINT)
+    for _ in range(10000):
+        pass
+ref = weakref.ref(thing, callback)
+try:
+    del thing
+    time.sleep(2)
+    print("lost")
+except Interrupted as exc:
+    print("interrupted", exc.signum)
+"""
+
+
+def test_an_interrupt_raised_inside_a_callback_is_delivered_again_not_lost():
+    """A signal whose handler runs inside a weakref callback (importlib's module-lock callback,
+    during an import) raises where Python cannot propagate it ("Exception ignored in ..."): the
+    interrupt must come again, outside the callback, instead of being lost with a traceback."""
+    env = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    run = subprocess.run([sys.executable, "-c", SWALLOWED], env=env, capture_output=True, text=True,
+                         timeout=60)  # fmt: skip
+    assert run.stdout.split() == ["interrupted", str(int(signal.SIGINT))], (run.stdout, run.stderr)
+    assert "Exception ignored" not in run.stderr and "Traceback" not in run.stderr, run.stderr

@@ -20,6 +20,7 @@ import signal
 import sys
 from collections.abc import Iterator
 from types import FrameType
+from typing import Any
 
 __all__ = ["SIGNALS", "Interrupted", "critical_section", "ignore_signals", "install",
            "interrupt_on_signals", "interrupted_by", "report_interrupt", "signal_number"]  # fmt: skip
@@ -77,9 +78,44 @@ def interrupted_by(exc: BaseException) -> int | None:
     return None
 
 
+def _redeliver(signum: int) -> None:
+    """Deliver ``signum`` to the main thread again in a moment (from a helper thread), with
+    :func:`_raise` as its handler once more."""
+    import threading
+    import time
+
+    main = threading.main_thread().ident
+    with contextlib.suppress(ValueError):
+        signal.signal(signum, _raise)
+
+    def again() -> None:
+        time.sleep(0.01)
+        with contextlib.suppress(OSError, ValueError, TypeError):
+            signal.pthread_kill(main, signum)  # type: ignore[arg-type]
+
+    threading.Thread(target=again, name="youbot-redeliver-signal", daemon=True).start()
+
+
+def _unraisable(unraisable: Any) -> None:
+    """``sys.unraisablehook``: an :class:`Interrupted` raised where Python cannot propagate it
+    (the handler ran inside a weakref or garbage-collector callback, e.g. importlib's module-lock
+    callback: "Exception ignored in ...") is delivered again instead of being lost; anything else
+    goes to the previous hook."""
+    exc = getattr(unraisable, "exc_value", None)
+    if isinstance(exc, Interrupted):
+        _redeliver(exc.signum)
+        return
+    _previous_hook(unraisable)
+
+
+_previous_hook = sys.unraisablehook
+
+
 def install() -> None:
     """Make SIGINT and SIGTERM raise :class:`Interrupted` for the rest of the process (the
-    ``youbot`` entry, first thing; main thread only)."""
+    ``youbot`` entry, first thing; main thread only), and an interrupt raised where Python
+    cannot propagate it be delivered again (:func:`_unraisable`)."""
+    sys.unraisablehook = _unraisable
     with contextlib.suppress(ValueError):
         for s in SIGNALS:
             signal.signal(s, _raise)
@@ -97,6 +133,9 @@ def interrupt_on_signals() -> Iterator[None]:
     (where handlers cannot be set) this does nothing.
     """
     _received.clear()  # a new command: an earlier interrupt of this process is not its own
+    if sys.unraisablehook is not _unraisable:  # an interrupt swallowed by a callback comes again
+        global _previous_hook
+        _previous_hook, sys.unraisablehook = sys.unraisablehook, _unraisable
     try:
         old = {s: signal.signal(s, _raise) for s in SIGNALS}
     except ValueError:  # not the main thread
