@@ -412,7 +412,9 @@ def test_the_server_dies_with_youbot_play(log8, sig):
         while time.monotonic() < deadline and alive(server[0]):
             time.sleep(0.05)
         assert not alive(server[0]), f"the server {server[0]} outlived its parent ({sig.name})"
-        assert not _listening(port)
+        while time.monotonic() < deadline and _listening(port):  # its sockets go as it is reaped
+            time.sleep(0.05)
+        assert not _listening(port), f"port {port} still taken 5 s after {sig.name}"
     finally:
         if proc.poll() is None:
             proc.kill()
