@@ -71,6 +71,15 @@ def _holds_lock(table: Path, pid: int) -> bool:
         return False
 
 
+def _watch(proc: subprocess.Popen, delay: float, seen: set[int]) -> None:
+    """Let ``proc`` run ``delay`` [s] (or until it ends), adding its live descendants to ``seen``."""
+    deadline = time.monotonic() + delay
+    while time.monotonic() < deadline and proc.poll() is None:
+        seen |= descendants(proc.pid)
+        time.sleep(0.02)
+    seen |= descendants(proc.pid)
+
+
 def _end(proc: subprocess.Popen, seen: set[int], counts: dict, what: str, timeout: float) -> bytes:
     """Wait for the interrupted ``proc`` (it must end within ``timeout`` [s]) and for every
     descendant ``seen`` while it ran (within 5 s); kill and fail on any left.  Counts the
@@ -131,11 +140,7 @@ def test_interrupted_sweeps_leave_no_child_and_a_consistent_table(tmp_path):
         started = time.monotonic() + 30  # the sweep has begun once its pid is in the lock file
         while time.monotonic() < started and proc.poll() is None and not _holds_lock(table, proc.pid):
             time.sleep(0.01)
-        deadline = time.monotonic() + delay
-        while time.monotonic() < deadline and proc.poll() is None:
-            seen |= descendants(proc.pid)
-            time.sleep(0.02)
-        seen |= descendants(proc.pid)
+        _watch(proc, delay, seen)
         sent = proc.poll() is None  # a signal is sent only to a sweep still running
         if sent:
             if sig == signal.SIGINT:
@@ -298,11 +303,7 @@ def test_every_tool_stops_on_a_signal_with_one_line_and_no_child(tool, tmp_path)
             delay = rng.uniform(0.0, 0.5 * wall)
         else:  # up to a little longer than the first run took: some runs finish first
             delay = rng.uniform(0.0, 1.2 * wall)
-        deadline = time.monotonic() + delay
-        while time.monotonic() < deadline and proc.poll() is None:
-            seen |= descendants(proc.pid)
-            time.sleep(0.02)
-        seen |= descendants(proc.pid)
+        _watch(proc, delay, seen)
         sent = proc.poll() is None  # a signal is sent only to a run still going
         if not sent:  # the machine is faster now than for the first run: aim earlier
             wall = min(wall, time.monotonic() - t0)
