@@ -32,6 +32,7 @@ from youbot_model.params import (
     MAX_VELOCITY,
     PARAM_SETS,
     check_inertia,
+    joint_friction,
     params_path,
     plain_params_file,
     urdf_dir,
@@ -221,7 +222,10 @@ def load(
     Returns:
         ``pinocchio.RobotWrapper`` with ``model``, ``data``, ``collision_model``,
         ``visual_model``; ``robot.variant`` tells which description it came from and
-        ``robot.tool_frame`` is :data:`~youbot_model.conventions.TOOL_FRAME`.  Joint
+        ``robot.tool_frame`` is :data:`~youbot_model.conventions.TOOL_FRAME`;
+        ``robot.friction_parameters`` the arm joints' friction coefficients
+        (:func:`~youbot_model.params.joint_friction`, a parameter file's optional Stribeck and
+        asymmetry keys included; the URDF carries only damping and friction).  Joint
         angles follow youbot_description (zero at the folded end stops); see
         :mod:`youbot_model.conventions` for the thesis' convention.
     """
@@ -235,6 +239,7 @@ def load(
     label = params if isinstance(params, str) and params in PARAM_SETS else str(params)
     robot.variant = Variant(base, label, gripper, bool(fingers and gripper), path)
     robot.tool_frame = TOOL_FRAME
+    robot.friction_parameters = joint_friction(params)  # the arm joints' law (richer than the URDF's)
     return robot
 
 

@@ -22,6 +22,23 @@ Bounds (physically plausible for a robot arm; a value outside is a
   (1e4 kg);
 * inertias: symmetric, positive definite, principal moments satisfying the triangle inequality
   (:func:`check_inertia`); every number finite.
+
+Friction of an arm joint (``joints.arm_joint_i``), SI: ``damping`` d [N·m·s/rad] and ``friction``
+f [N·m] (the Coulomb level; for an asymmetric joint the mean of its two directions), both
+``>= 0``, and the optional keys of a richer law (:data:`FRICTION_KEYS`):
+``friction_static`` f_s [N·m] ``>= 0`` and ``stribeck_velocity`` v_s [rad/s] ``> 0`` (both or
+neither: the Stribeck breakaway), ``friction_asymmetry`` δ [N·m] with ``|δ| <= f`` (the level is
+f + δ in the positive direction, f − δ in the negative one).  The law, with w the width of the
+smoothed sign (:class:`FrictionParameters`):
+
+.. math::
+
+    F(\\dot q) = d\\,\\dot q + \\bigl[f + (f_s - f)\\,e^{-(\\dot q / v_s)^2}\\bigr]
+                 \\tanh(\\dot q / w) + \\delta\\,|\\tanh(\\dot q / w)|
+
+(thesis eq. 41 is the case f_s = f, δ = 0).  :func:`joint_friction` reads the five coefficients
+of every arm joint; ``youbot_model.load`` attaches them to the robot it builds
+(``robot.friction_parameters``).
 """
 
 from __future__ import annotations
@@ -33,7 +50,7 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
-from typing import Any, SupportsFloat
+from typing import Any, NamedTuple, SupportsFloat
 
 import numpy as np
 import yaml
@@ -44,13 +61,17 @@ __all__ = [
     "ARM_JOINT_NAMES",
     "ARM_LINK_NAMES",
     "FINGER_JOINT_NAMES",
+    "FRICTION_KEYS",
     "MAX_EFFORT",
     "MAX_MASS",
     "MAX_POSITION",
     "MAX_VELOCITY",
     "PARAM_SETS",
+    "PLAIN_STRIBECK_VELOCITY",
+    "FrictionParameters",
     "check_inertia",
     "inertia_matrix",
+    "joint_friction",
     "load_params",
     "params_path",
     "plain_params_file",
@@ -66,6 +87,12 @@ ARM_LINK_NAMES = tuple(f"arm_link_{i}" for i in range(0, 6))
 FINGER_JOINT_NAMES = ("gripper_finger_joint_l", "gripper_finger_joint_r")
 
 _JOINT_KEYS = ("xyz", "rpy", "axis", "lower", "upper", "effort", "velocity")
+
+#: The optional friction keys of an arm joint (module docstring): f_s [N·m], v_s [rad/s], δ [N·m].
+FRICTION_KEYS = ("friction_static", "stribeck_velocity", "friction_asymmetry")
+#: v_s [rad/s] of :class:`FrictionParameters` for a joint without a Stribeck term (f_s = f: any
+#: positive value gives the same law).
+PLAIN_STRIBECK_VELOCITY = 1.0
 
 #: Largest joint effort limit a parameter file may give [N·m] (N for a prismatic joint).
 MAX_EFFORT = 1e4
@@ -203,6 +230,86 @@ def validate_params(data: dict[str, Any], path: object = "<params>") -> None:
     _vec(g["tip_xyz"], 3, "tip_xyz [m]", path, "gripper")
 
 
+class FrictionParameters(NamedTuple):
+    """The friction coefficients of some joints (module docstring), one array entry per joint,
+    every entry finite (a joint without a Stribeck term has ``static = coulomb`` and ``stribeck_velocity``
+    :data:`PLAIN_STRIBECK_VELOCITY`, one without asymmetry ``asymmetry = 0``).
+
+    Attributes:
+        damping: d [N·m·s/rad] >= 0.
+        coulomb: f [N·m] >= 0, the Coulomb level (the mean of the two directions).
+        static: f_s [N·m] >= 0, the level at rest of the Stribeck law.
+        stribeck_velocity: v_s [rad/s] > 0.
+        asymmetry: δ [N·m], |δ| <= f.
+        joints: the joint names, in the order of the arrays.
+    """
+
+    damping: np.ndarray
+    coulomb: np.ndarray
+    static: np.ndarray
+    stribeck_velocity: np.ndarray
+    asymmetry: np.ndarray
+    joints: tuple[str, ...] = ARM_JOINT_NAMES
+
+    @property
+    def plain(self) -> bool:
+        """Whether the law is viscous + Coulomb only (no Stribeck term, no asymmetry: thesis eq. 41)."""
+        return bool(np.array_equal(self.static, self.coulomb) and not np.any(self.asymmetry))
+
+    def torque(self, dq: object, width: float) -> np.ndarray:
+        """The friction torque F(q̇) [N·m] of the module docstring at velocities ``dq`` [rad/s]
+        (an array whose last axis runs over the joints), ``width`` w [rad/s] of the sign."""
+        v = np.asarray(dq, dtype=np.float64)
+        t = np.tanh(v / float(width))
+        level = self.coulomb + (self.static - self.coulomb) * np.exp(-((v / self.stribeck_velocity) ** 2))
+        return self.damping * v + level * t + self.asymmetry * np.abs(t)
+
+
+def joint_friction(params: str | Path | dict[str, Any], joints: tuple[str, ...] = ARM_JOINT_NAMES
+                   ) -> FrictionParameters:  # fmt: skip
+    """The friction coefficients of the arm joints of a parameter set (module docstring).
+
+    Args:
+        params: a shipped name (``"kuka"``), a parameter file or an already loaded mapping
+            (validated here).
+        joints: the joints to read (default the five arm joints).
+
+    Raises:
+        as :func:`load_params` (a mapping: as :func:`validate_params`).
+    """
+    if isinstance(params, dict):
+        validate_params(params)
+        return _friction_of(params, tuple(joints))
+    path = params_path(params)
+    try:
+        st = path.stat()
+    except OSError:  # gone since: load_params reports it
+        return _friction_of(load_params(path), tuple(joints))
+    key = (str(path), st.st_mtime_ns, st.st_size, tuple(joints))
+    if key not in _FRICTION_CACHE:  # a file read once per version (youbot_model.load calls this)
+        if len(_FRICTION_CACHE) >= 64:
+            _FRICTION_CACHE.clear()
+        _FRICTION_CACHE[key] = _friction_of(load_params(path), tuple(joints))
+    return _FRICTION_CACHE[key]
+
+
+_FRICTION_CACHE: dict[tuple[str, int, int, tuple[str, ...]], FrictionParameters] = {}
+
+
+def _friction_of(data: dict[str, Any], joints: tuple[str, ...]) -> FrictionParameters:
+    rows = []
+    for name in joints:
+        j = data["joints"][name]
+        d, f = float(j["damping"]), float(j["friction"])
+        fs = float(j.get("friction_static", f))
+        vs = float(j.get("stribeck_velocity", PLAIN_STRIBECK_VELOCITY))
+        rows.append((d, f, fs, vs, float(j.get("friction_asymmetry", 0.0))))
+    cols = [np.array([r[k] for r in rows], dtype=np.float64) for k in range(5)]
+    for c in cols:
+        c.setflags(write=False)  # shared by the cache: read-only
+    return FrictionParameters(cols[0], cols[1], cols[2], cols[3], cols[4], joints)
+
+
 def check_inertia(I: np.ndarray, item: str, path: object = None) -> None:
     """Check a 3x3 rotational inertia [kg·m²]: symmetric, positive definite, triangle inequality.
 
@@ -268,6 +375,28 @@ def _check_joint(j: object, name: str, path: object, damping: bool = True) -> No
         for key in ("damping", "friction"):
             if _num(j[key], key, path, name) < 0.0:
                 raise ParameterError(f"{key} must be >= 0, got {j[key]}", path, name)
+        _check_friction_keys(j, name, path)
+
+
+def _check_friction_keys(j: dict, name: str, path: object) -> None:
+    """The optional keys of :data:`FRICTION_KEYS` (module docstring): f_s >= 0 and v_s > 0 both or
+    neither, |δ| <= f."""
+    static, vs = "friction_static" in j, "stribeck_velocity" in j
+    if static != vs:
+        given, missing = ("friction_static", "stribeck_velocity")[:: 1 if static else -1]
+        raise ParameterError(f"{given} needs {missing} (the Stribeck law takes both or neither)", path, name)
+    if static:
+        if _num(j["friction_static"], "friction_static [N*m]", path, name) < 0.0:
+            raise ParameterError(f"friction_static [N*m] must be >= 0, got {_show(j['friction_static'])}",
+                                 path, name)  # fmt: skip
+        _bounded(j["stribeck_velocity"], "stribeck_velocity [rad/s]", MAX_VELOCITY, path, name)
+    if "friction_asymmetry" in j:
+        delta = _num(j["friction_asymmetry"], "friction_asymmetry [N*m]", path, name)
+        f = float(j["friction"])
+        if abs(delta) > f:
+            raise ParameterError(f"friction_asymmetry [N*m] must satisfy |friction_asymmetry| <= "
+                                 f"friction = {f:g} N*m, got {_show(j['friction_asymmetry'])}",
+                                 path, name)  # fmt: skip
 
 
 def _check_body(b: object, name: str, path: object) -> None:

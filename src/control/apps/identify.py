@@ -5,8 +5,10 @@ Usage::
     youbot identify LOG [--holdout LOG2] [--out PARAMS.yaml] [--json FILE]
                         [--cutoff HZ] [--order N] [--trim S] [--decimate K]
                         [--coulomb-width W] [--prior EPS] [--base-params P]
-                        [--physical] [--noise-std X ...] [--states N]
-    youbot identify --synthesize DIR [--perturb P] [--noise F] [--seed S]
+                        [--physical] [--noise-std X ...] [--states N] [--friction MODEL|auto]
+                        [--stick-velocity V ...] [--excitation-period T|DESIGN.json]
+    youbot identify --synthesize DIR [--source inverse-dynamics|mujoco|pinocchio] [--excitation DESIGN.csv]
+                        [--perturb P] [--noise F] [--seed S]
                         [--duration T] [options above]
 
 LOG is a ``log.npz`` (``youbot simulate ... --out DIR``; arrays t, q, dq, tau), a CSV with a
@@ -30,12 +32,23 @@ joints picked by name from a CSV or a bag; the parameter-file write-back is the 
 in memory (:meth:`~youbot_model.identify.IdentificationResult.physical_model`) and ``--json``
 holds its parameters.
 
+``--friction MODEL`` picks the friction model (:mod:`youbot_model.identify.friction`: viscous +
+Coulomb, + Stribeck, asymmetric Coulomb, each also stiction-aware, ``+stick``); the default
+``auto`` fits them all and selects one on LOG2 (else by cross-validation on alternate 2 s blocks
+of LOG), and the report gives every model's held-out RMS per joint.  ``--stick-velocity`` sets the stick band
+instead of the data's choice; ``--excitation-period T`` (or a design's JSON) refuses a log
+shorter than one period.  A joint that never moves, or sticks throughout, is refused (exit 2).
+
 ``--synthesize DIR`` first writes the acceptance experiment's data
 (:func:`control.experiments.identification.synthesize`): a true robot whose inertial parameters
 and friction differ from nominal by up to ``--perturb`` (default 50 %), driven along the
 ``frantic`` excitation (seed 0 for DIR/train.npz, seed 1 for the held-out DIR/holdout.npz, 30 s
 at 1 kHz), torques by inverse dynamics plus Gaussian noise of ``--noise`` (default 1 %) of each
-joint's effort limit; then identifies DIR/train.npz with DIR/holdout.npz held out.
+joint's effort limit; then identifies DIR/train.npz with DIR/holdout.npz held out.  With
+``--source mujoco`` (or ``pinocchio``) the two runs are recorded on that engine instead
+(:func:`control.experiments.identification.record`: the URDF's robot under a PD + bias
+controller, the recorded torque plus the same noise), along ``frantic`` or ``--excitation
+DESIGN.csv``.
 
 The size options are bounded before any work: ``--states`` as ``youbot validate``'s (at most
 :data:`control.apps.parser.MAX_STATES`), and ``--synthesize``'s ``--duration`` by the memory
@@ -69,14 +82,14 @@ from control.apps.parser import (
 from control.apps.play import add_recording_arguments, add_robot_arguments, robot_option, warn
 from control.apps.signals import critical_section
 from control.apps.validate import check_table
-from control.experiments.identification import synthesize
+from control.experiments.identification import SOURCES, record, synthesize
 from control.sim.logs import jsonable
 from youbot_model import identify as idf
 from youbot_model.budget import MEMORY_BUDGET, check_memory, format_size
 from youbot_model.validate import validate_model
 
-__all__ = ["FORCE_HELP", "HELP", "NAME", "SYNTH_BYTES_PER_SAMPLE", "add_arguments", "report", "rms_table",
-           "run"]
+__all__ = ["FORCE_HELP", "HELP", "NAME", "SYNTH_BYTES_PER_SAMPLE", "add_arguments", "excitation_period",
+           "friction_table", "report", "rms_table", "run"]
 
 NAME = "identify"
 HELP = "base parameters, friction and a physical model identified from a log"
@@ -119,6 +132,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--noise-std", type=non_negative_float, nargs="+", metavar="X",
                    help="torque noise std per joint [N*m] (one value for all, or one per joint), the "
                         "noise floor when LOG2 does not record it")  # fmt: skip
+    p.add_argument("--friction", choices=("auto", *idf.FRICTION_MODELS), default="auto",
+                   help="friction model (default auto: every one is fitted and the held-out log, else "
+                        "cross-validation on alternate 2 s blocks of LOG, selects)")  # fmt: skip
+    p.add_argument("--stick-velocity", type=positive_float, nargs="+", metavar="V",
+                   help="stick band |dq| < V [rad/s] (one value, or one per joint; default: chosen from "
+                        "the data)")  # fmt: skip
+    p.add_argument("--excitation-period", metavar="T|DESIGN.json",
+                   help="the excitation's period [s] (or the JSON of youbot identify design): a log shorter "
+                        "than one period is refused")  # fmt: skip
     p.add_argument("--states", type=state_count, default=50,
                    help=f"random states of the model checks, at most {MAX_STATES} (default 50)")
     add_robot_arguments(p, "to identify (every body whole; no parameter file: --out is the youBot's)")
@@ -126,12 +148,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("synthetic data (the acceptance experiment)")
     g.add_argument("--synthesize", metavar="DIR", help="write DIR/train.npz and DIR/holdout.npz, then "
                    "identify them")  # fmt: skip
-    g.add_argument("--perturb", type=non_negative_float, default=0.5,
-                   help="parameter error of the true robot (default 0.5)")
+    g.add_argument("--perturb", type=non_negative_float,
+                   help="parameter error of the true robot (default 0.5; --source inverse-dynamics only)")
     g.add_argument("--noise", type=non_negative_float, default=0.01,
                    help="torque noise, fraction of effort (default 0.01)")
     g.add_argument("--seed", type=non_negative_int, default=3,
                    help="seed of the true robot (noise: seed+10, seed+20)")
+    g.add_argument("--source", choices=SOURCES, default="inverse-dynamics",
+                   help="the torques: inverse dynamics of the perturbed robot (default), or a closed-loop "
+                        "run of the URDF's robot on MuJoCo (friction loss: a true stiction) or on the "
+                        "Pinocchio plant")  # fmt: skip
+    g.add_argument("--excitation", metavar="DESIGN.csv",
+                   help="with --source mujoco|pinocchio: drive both runs along this designed excitation "
+                        "(youbot identify design; the held-out run half a period later) instead of "
+                        "frantic seeds 0 and 1")  # fmt: skip
     g.add_argument("--duration", type=positive_float, default=30.0,
                    help=f"length of each run [s] (default 30), held to the {format_size(MEMORY_BUDGET)} "
                         "memory budget (about 430 s; --force goes past it)")  # fmt: skip
@@ -194,7 +224,7 @@ def report(res: idf.IdentificationResult, truth: tuple[np.ndarray, np.ndarray] |
             row += f" {tb[i]:>12.5g} {(v - tb[i]) / e:>13.2f}"
         out.append(row)
     n = res.n
-    out.append("\nfriction (thesis eq. 41): d [N*m*s/rad], f [N*m]")
+    out.append(f"\nfriction (thesis eq. 41; model {res.friction_model.name}): d [N*m*s/rad], f [N*m]")
     w = _name_width(res)
     head = f"  {'joint':<{w}} {'d WLS':>9} {'se':>8} {'d phys':>9} {'f WLS':>9} {'se':>8} {'f phys':>9}"
     out.append(head + ("" if truth is None else f" {'d true':>9} {'f true':>9}"))
@@ -240,7 +270,92 @@ def rms_table(res: idf.IdentificationResult, holdout: dict[str, idf.Evaluation] 
                     ratio = holdout[key].rms[j] / floor[j] if floor[j] > 0 else math.inf
                     row += f" {ratio:>10.4f}"
         out.append(row)
-    out.append("  (fit sigma: on the filtered torques; RMS: measured minus predicted torque, unfiltered)")
+    where = "; a stiction-aware model's on each joint's samples outside its stick band"
+    out.append("  (fit sigma: on the filtered torques; RMS: measured minus predicted torque, unfiltered"
+               + (where if res.friction_model.stick else "") + ")")  # fmt: skip
+    if holdout and res.friction_model.stick:
+        ev = holdout["physical"]
+        if ev.stuck_fraction is not None and ev.in_static_band is not None:
+            out.append("  held-out samples stuck: " + ", ".join(f"{v:.1%}" for v in ev.stuck_fraction)
+                       + "; of them within the static band +-fs (3 noise std): "
+                       + ", ".join("-" if math.isnan(v) else f"{v:.1%}"
+                                   for v in ev.in_static_band))  # fmt: skip
+    return "\n".join(out)
+
+
+def excitation_period(value: str | None) -> float | None:
+    """``--excitation-period``: a period [s], or the ``period_s`` of a design's JSON file.
+
+    Raises:
+        OptionError: neither a positive number nor a readable JSON with a positive period.
+    """
+    if value is None:
+        return None
+    try:
+        T = float(value)
+    except ValueError:
+        path = Path(value)
+        try:
+            doc = json.loads(path.read_text())
+        except (OSError, ValueError) as exc:
+            raise ym.OptionError(f"--excitation-period: expected a period [s] or a design's JSON file, got "
+                                 f"{value!r} ({type(exc).__name__}: {exc})") from None  # fmt: skip
+        entry = doc.get("period_s", doc.get("period")) if isinstance(doc, dict) else None
+        if not isinstance(entry, (int, float)) or isinstance(entry, bool):
+            raise ym.OptionError(f"--excitation-period: {value}: expected a period_s entry, a number > 0 "
+                                 f"[s], got {entry!r}") from None  # fmt: skip
+        T = float(entry)
+    if not (math.isfinite(T) and T > 0):
+        raise ym.OptionError(f"--excitation-period: expected a period > 0 [s], got {value!r}")
+    return T
+
+
+def friction_table(res: idf.IdentificationResult, floor: np.ndarray | None) -> str:
+    """The friction models fitted, their scores and (with a held-out log) their per-joint
+    held-out RMS, against the noise floor ``floor`` [N*m] when known; then the selected law per
+    joint and the stick band."""
+    n, fm = res.n, res.friction_model
+    how = {"held-out": "on the held-out log (score: mean over joints of RMS / the best model's RMS)",
+           "cross-validation": "by two-fold cross-validation on the training log (score: mean over joints "
+                               "of RMS / the best model's RMS)",
+           "given": "as asked (--friction)",
+           "too short": "the thesis' law: the log is too short to cross-validate the others; give "
+                        "--holdout LOG2"}[res.selected_on]  # fmt: skip
+    out = [f"\nfriction models (selected: {fm.name}, {how})"]
+    held = any(c.holdout_rms is not None for c in res.candidates)
+    unit = "RMS / noise floor" if floor is not None else "RMS [N*m]"
+    if held:
+        out.append(f"  held-out torque {unit} per joint on its samples outside its stick band, and over "
+                   "every sample")  # fmt: skip
+    head = f"  {'model':<26} {'coef.':>5} {'score':>8}"
+    if held:
+        head += "  " + " ".join(f"{f'j{j + 1}':>7}" for j in range(n)) + "   all samples"
+    out.append(head)
+    scale = floor if floor is not None else np.ones(n)
+    for c in res.candidates:
+        mark = "*" if c.model.name == fm.name else " "
+        score = f"{c.score:.4f}" if math.isfinite(c.score) else "-"
+        row = f"{mark} {c.model.name:<26} {c.parameters:>5} {score:>8}"
+        if c.holdout_rms is not None and c.holdout_rms_all is not None:
+            row += "  " + " ".join(f"{v:>7.3f}" for v in c.holdout_rms / scale)
+            row += "   " + " ".join(f"{v:.2f}" for v in c.holdout_rms_all / scale)
+        out.append(row)
+    law = "F = d dq + [f + (fs - f) exp(-(dq/vs)^2)] tanh(dq/w) + delta |tanh(dq/w)|"
+    out.append(f"\nselected friction law {fm.name}: {law}  (w = {res.settings.coulomb_width:g} rad/s)")
+    w = _name_width(res)
+    out.append(f"  {'joint':<{w}} {'d':>8} {'f':>8} {'fs':>8} {'vs':>8} {'delta':>8} {'v_stick':>9} "
+               f"{'stuck':>7}")  # fmt: skip
+    vs = res.stribeck_velocity
+    for j, name in enumerate(res.model.names[1:]):
+        fs = res.static_friction[j] if res.static_friction is not None else math.nan
+        v_stick = res.stick.velocity[j] if res.stick is not None else math.nan
+        stuck = res.stick.stuck_fraction[j] if res.stick is not None else math.nan
+        vs_text = "-" if vs is None else format(vs[j], ".4f")
+        out.append(f"  {name:<{w}} {res.physical_friction[j]:>8.4f} {res.physical_friction[n + j]:>8.4f} "
+                   f"{fs:>8.4f} {vs_text:>8} {res.asymmetry[j]:>8.4f} "
+                   f"{v_stick:>9.3g} {stuck:>7.1%}")  # fmt: skip
+    out.append("  (d [N*m*s/rad], f fs delta [N*m], vs v_stick [rad/s]; stuck: samples at rest in the stick "
+               "band; fs of a +stick model: its static band)")  # fmt: skip
     return "\n".join(out)
 
 
@@ -255,10 +370,22 @@ def run(args: argparse.Namespace) -> int:
         check_memory(args.duration * 1000.0, SYNTH_BYTES_PER_SAMPLE,
                      f"--duration {args.duration:g} s of synthetic data at 1 kHz (samples)",
                      math.inf if args.force else MEMORY_BUDGET)  # fmt: skip
-        written = synthesize(Path(args.synthesize), args.perturb, args.noise, args.seed, args.duration)
+        if args.source == "inverse-dynamics":
+            if args.excitation:
+                raise ym.OptionError("--excitation drives an engine's run: give --source mujoco or pinocchio")
+            perturb = 0.5 if args.perturb is None else args.perturb
+            written = synthesize(Path(args.synthesize), perturb, args.noise, args.seed, args.duration)
+        else:
+            if args.perturb is not None:
+                raise ym.OptionError("--perturb makes the inverse-dynamics robot; an engine's run records "
+                                     "the URDF's robot (--source mujoco|pinocchio)")  # fmt: skip
+            written = record(Path(args.synthesize), args.source, args.noise, args.seed, args.duration,
+                             args.excitation)  # fmt: skip
         for w in written:
-            print(f"wrote {w.path}: {w.samples} samples, frantic excitation seed {w.reference_seed}, "
-                  f"noise {args.noise:g} x effort")  # fmt: skip
+            ref = (f"frantic excitation seed {w.reference_seed}" if w.reference_seed >= 0
+                   else str(args.excitation))  # fmt: skip
+            print(f"wrote {w.path}: {w.samples} samples ({args.source}), {ref}, noise {args.noise:g} x "
+                  "effort")  # fmt: skip
         log, holdout = str(written[0].path), holdout or str(written[1].path)
     elif log is None:
         raise ym.OptionError("missing LOG (or --synthesize DIR)")
@@ -268,18 +395,23 @@ def run(args: argparse.Namespace) -> int:
     rec = idf.load_recording(log, **read)
     warn(f"youbot {NAME}", rec.notes)
     whole = args.whole_bodies or arm is not None
-    res = idf.identify(rec, model, cutoff=args.cutoff or None, order=args.order, trim=args.trim,
-                       decimate=args.decimate, coulomb_width=args.coulomb_width, prior=args.prior,
-                       gripper=None if whole else args.base_params, physical=args.physical)  # fmt: skip
-    print(report(res, idf.stored_truth(log)))
-    evals = None
-    floor = None
+    held = None
     if holdout is not None:
         held = idf.load_recording(holdout, **read)
         warn(f"youbot {NAME}", held.notes)
+    res = idf.identify(rec, model, cutoff=args.cutoff or None, order=args.order, trim=args.trim,
+                       decimate=args.decimate, coulomb_width=args.coulomb_width, prior=args.prior,
+                       gripper=None if whole else args.base_params, physical=args.physical,
+                       friction=args.friction, holdout=held, stick_velocity=args.stick_velocity,
+                       excitation_period=excitation_period(args.excitation_period))  # fmt: skip
+    print(report(res, idf.stored_truth(log)))
+    evals = None
+    floor = None
+    if held is not None:
         evals = {k: res.predict(held, k) for k in ("base", "physical")}
         floor = _noise_floor(evals["physical"], args.noise_std, res.n)
         print(f"\nheld-out log {holdout}: {evals['physical'].t.size} samples")
+    print(friction_table(res, floor))
     print(rms_table(res, evals, floor))
 
     out: Path | None = None

@@ -5,10 +5,15 @@ ones run a controller on a plant, the kinematic ones the Jacobian guidance on id
 integrators (thesis eq. 23; of the options only ``--period``, ``--revolutions``, ``--out``,
 ``--html`` and ``--plots`` apply to them); both print their metrics.  ``--out DIR`` writes
 ``log.npz`` and ``result.json``, ``--html`` the meshcat playback and ``--plots`` the figures.
-``--robot NAME|URDF`` runs a joint-space scenario (``frantic``, ``hold``) on another arm
-(:func:`youbot_model.load_robot`), ``--tool FRAME`` sets the run's tool frame; the Cartesian and
-kinematic scenarios are the youBot's.  Exit status 0 when the run was stable, 1 when not, 2 for
-a user error.
+``--params FILE`` of a file written by ``youbot identify`` (an ``identification:`` section) is the
+controller's belief, not the plant's truth (:mod:`control.experiments.belief`: the plant is the
+file's base parameter set, the controller starts from the identified model unperturbed;
+``result.json`` says ``belief``).  ``--robot NAME|URDF`` runs a joint-space scenario
+(``frantic``, ``hold``) on another arm (:func:`youbot_model.load_robot`), ``--tool FRAME`` sets
+the run's tool frame; the Cartesian and kinematic scenarios are the youBot's.  Exit status 0
+when the run was stable, 1 when not, 2 for a user error.  ``--trajectory FILE.csv`` plays a
+tabulated joint reference (:func:`control.core.trajectories.periodic.load_trajectory`, e.g. the
+output of ``youbot identify design``) in ``frantic`` instead of its excitation.
 
 A closed-loop run's log is held in memory: its size is estimated from the duration, the period
 and the arm's joints before the run (:func:`control.sim.budget.log_bytes`; 86400 s at 1 kHz
@@ -32,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from control.apps.parser import non_negative_float, non_negative_int, positive_float, positive_int
+from control.experiments.belief import split_params
 from control.experiments.scenarios import CONTROLLERS, REGISTRY
 from control.sim.plants import KINDS
 from youbot_model.budget import MEMORY_BUDGET
@@ -55,13 +61,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=positive_float, help="simulated time [s]")
     p.add_argument("--perturb", type=non_negative_float, help="controller parameter error fraction")
     p.add_argument("--seed", type=non_negative_int, default=0)
-    p.add_argument("--params", default="kuka", help="the plant's parameter set (the truth; youBot only)")
+    p.add_argument("--params", default="kuka",
+                   help="the plant's parameter set (the truth; youBot only); a file written by `youbot "
+                        "identify` is the controller's belief instead (the plant: its base parameter set)")
     p.add_argument("--robot", metavar="NAME|URDF",
                    help="another arm (an example-robot-data name such as ur5, panda, xarm7, or a URDF "
                         "path): the joint-space scenarios (frantic, hold) only; default the youBot")
     p.add_argument("--tool", metavar="FRAME",
                    help="the tool frame of the run (default gripper_tip on the youBot, else the model's "
                         "last frame)")
+    p.add_argument("--trajectory", metavar="FILE.csv",
+                   help="frantic only: play this tabulated reference (t, q1..qn, dq1..dqn, ddq1..ddqn; "
+                        "`youbot identify design` writes one) instead of its excitation, repeated "
+                        "periodically")
     p.add_argument("--revolutions", type=positive_int, default=25, help="kinematic-circle only")
     p.add_argument("--out", help="directory for log.npz and result.json")
     p.add_argument("--html", help="also write the meshcat playback as this self-contained HTML file")
@@ -88,6 +100,16 @@ def run(args: argparse.Namespace) -> int:
         raise OptionError("--html plays the youBot back; it does not apply with --robot")
     if args.tool is not None:
         robot["tool"] = args.tool
+    params, belief = split_params(args.params) if "robot" not in robot else (args.params, None)
+    if belief is not None:
+        robot["belief"] = belief
+    if args.trajectory is not None:  # a bad file: LogError naming it (exit 2)
+        if args.scenario != "frantic":
+            raise OptionError(f"--trajectory replaces the excitation of frantic; scenario {args.scenario!r} "
+                              "has its own reference")  # fmt: skip
+        from control.core.trajectories.periodic import load_trajectory
+
+        robot["reference"] = load_trajectory(args.trajectory)
     with contextlib.ExitStack() as stack:
         out = None
         if args.out:
@@ -96,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
         res = scenarios.run_scenario(
             args.scenario, plant=args.plant, controller=args.controller, period=args.period,
             jitter=args.jitter, duration=args.duration, perturb=args.perturb, seed=args.seed,
-            out=out, params=args.params,
+            out=out, params=params,
             observer=True if args.observer else None, rich_friction=args.rich_friction,
             revolutions=args.revolutions, memory_budget=math.inf if args.force else MEMORY_BUDGET, **robot,
         )  # fmt: skip

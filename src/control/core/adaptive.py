@@ -53,7 +53,7 @@ import numpy as np
 import pinocchio as pin
 
 from control.core import fastpath
-from control.core.adaptive_options import STRUCTURES, SUBNETS, AdaptiveOptions
+from control.core.adaptive_options import FRICTION_INITS, STRUCTURES, SUBNETS, AdaptiveOptions
 from control.core.arm_gains import ArmGains, arm_gains, default_bandwidth
 from control.core.controller import StepInfo, TorqueController
 from control.core.gains import SHAPINGS, GainDesign, adaptation_gains, design_gains, parameter_scales
@@ -109,8 +109,8 @@ class AdaptiveController(ResidualSubnet, TorqueController):
             raise UnknownNameError("structure", opt.structure, STRUCTURES)
         if opt.shaping not in SHAPINGS:
             raise UnknownNameError("shaping", opt.shaping, SHAPINGS)
-        if opt.friction_init not in ("zero", "nominal"):
-            raise UnknownNameError("friction_init", opt.friction_init, ("zero", "nominal"))
+        if opt.friction_init not in FRICTION_INITS:
+            raise UnknownNameError("friction_init", opt.friction_init, FRICTION_INITS)
         for name in ("gamma", "gamma_friction", "kappa"):
             v = getattr(opt, name)
             if not (is_real(v) and v >= 0):
@@ -128,8 +128,9 @@ class AdaptiveController(ResidualSubnet, TorqueController):
         self.damping_gain.setflags(write=False)  # the compiled kernel holds its own copy
         self.pi_reference = dynamics.parameter_vector(gm)
         s = parameter_scales(self.pi_reference)
-        friction0 = (np.concatenate([m.damping, m.friction])
-                     if opt.friction_init == "nominal" else np.zeros(2 * self.nv))  # fmt: skip
+        known = {"nominal": m, "identified": gm}.get(opt.friction_init)  # whose d, f start the weights
+        friction0 = (np.concatenate([known.damping, known.friction]).astype(np.float64)
+                     if known is not None else np.zeros(2 * self.nv))  # fmt: skip
         #: (2·nv,) sizes of the viscous [N·m·s/rad] and Coulomb [N·m] weights: the believed model's
         #: coefficients, at least ``friction_scale``
         floor = np.repeat(np.asarray(opt.friction_scale, dtype=np.float64), self.nv)

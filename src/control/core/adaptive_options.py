@@ -9,12 +9,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-__all__ = ["STRUCTURES", "SUBNETS", "AdaptiveOptions"]
+__all__ = ["FRICTION_INITS", "STRUCTURES", "SUBNETS", "AdaptiveOptions"]
 
 #: Weight structures of the controller (``structure=``): one parameter vector, or one per subnet.
 STRUCTURES = ("shared", "subnets")
 #: The regressor subnets of thesis eqs. (61)–(64), in the order of their weights.
 SUBNETS = ("inertia", "coriolis", "gravity", "friction")
+#: Initial friction weights (``friction_init=``): none, the kinematic model's, the believed model's.
+FRICTION_INITS = ("zero", "nominal", "identified")
 
 
 @dataclass(frozen=True)
@@ -43,8 +45,10 @@ class AdaptiveOptions:
         coulomb_width: w [rad/s] of the smoothed Coulomb sign tanh(q̇_d / w).
         projection: half-width of the weight box in units of the parameter scale (None: off).
         adapt: integrate the update (False: the same controller with frozen weights).
-        friction_init: ``"zero"`` (friction unknown) or ``"nominal"`` (the model's damping and
-            Coulomb coefficients).
+        friction_init: ``"zero"`` (friction unknown), ``"nominal"`` (the kinematic model's own
+            damping and Coulomb coefficients) or ``"identified"`` (the believed model's, ``init``'s:
+            e.g. an identified parameter file's; ``"nominal"`` when ``init`` is not a model)
+            (:data:`FRICTION_INITS`).
         record_subnets: compute the per-subnet torques every step (two more regressor calls
             for the shared structure).
         friction_scale: the least size of a viscous [N·m·s/rad] and a Coulomb [N·m] coefficient,
@@ -100,7 +104,7 @@ class AdaptiveOptions:
     coulomb_width: float = 0.005
     projection: float | None = 2.0
     adapt: bool = True
-    friction_init: Literal["zero", "nominal"] = "zero"
+    friction_init: Literal["zero", "nominal", "identified"] = "zero"
     record_subnets: bool = True
     friction_scale: tuple[float, float] = (1.0, 1.0)
     adaptation_time: float | None = None

@@ -42,7 +42,7 @@ NN_OPTIONS: dict[str, Any] = {"nn_hidden": 20}  # the other nn_* options: Adapti
 
 def make_controller(kind: str, model: pin.Model, believed: pin.Model, period: float,
                     nominal: bool, bandwidth: float = 150.0, plant: str = "pinocchio",
-                    **options: Any):  # fmt: skip
+                    identified: bool = False, **options: Any):  # fmt: skip
     """A controller by name (see :data:`CONTROLLERS`).
 
     Args:
@@ -54,6 +54,10 @@ def make_controller(kind: str, model: pin.Model, believed: pin.Model, period: fl
             law of ``plant``: :data:`NOMINAL_COULOMB_WIDTH`).
         bandwidth: ω [rad/s].
         plant: the plant kind the nominal controller knows.
+        identified: ``believed`` is an identified model (``youbot simulate --params
+            identified.yaml``): the adaptive and FLN controllers start their friction weights
+            from its damping and Coulomb coefficients (``friction_init="identified"``; the
+            Coulomb width is the caller's, an option), the computed torque uses its friction.
         **options: passed to :class:`AdaptiveController` (``"thesis-fln"``:
             :class:`~control.core.thesis_fln.ThesisFLNController`, whose initial weights are the
             believed model's coefficients).
@@ -63,7 +67,7 @@ def make_controller(kind: str, model: pin.Model, believed: pin.Model, period: fl
     """
     if kind in ("adaptive", "adaptive-frozen", "adaptive-nn"):
         opts = dict(period=period, bandwidth=bandwidth, adapt=kind != "adaptive-frozen",
-                    friction_init="nominal" if nominal else "zero")  # fmt: skip
+                    friction_init=_friction_init(nominal, identified))  # fmt: skip
         if nominal:  # the ideal model includes the plant's friction law
             opts["coulomb_width"] = NOMINAL_COULOMB_WIDTH[plant]
         if kind == "adaptive-nn":  # the regressor subnets plus the learned residual subnet
@@ -71,7 +75,7 @@ def make_controller(kind: str, model: pin.Model, believed: pin.Model, period: fl
         opts.update(options)
         return AdaptiveController(model, init=believed, **opts)
     if kind == "thesis-fln":
-        opts = dict(period=period, bandwidth=bandwidth, friction_init="nominal" if nominal else "zero")
+        opts = dict(period=period, bandwidth=bandwidth, friction_init=_friction_init(nominal, identified))
         if nominal:
             opts["coulomb_width"] = NOMINAL_COULOMB_WIDTH[plant]
         opts.update(options)
@@ -79,7 +83,11 @@ def make_controller(kind: str, model: pin.Model, believed: pin.Model, period: fl
     if kind == "pd-gravity":
         return PDGravity(believed, bandwidth)
     if kind == "computed-torque":
-        return ComputedTorque(believed, bandwidth, friction=nominal)
+        return ComputedTorque(believed, bandwidth, friction=nominal or identified)
     if kind == "gravity":
         return GravityCompensation(believed)
     raise UnknownNameError("controller", kind, CONTROLLERS)
+
+
+def _friction_init(nominal: bool, identified: bool) -> str:
+    return "identified" if identified else "nominal" if nominal else "zero"

@@ -7,6 +7,12 @@ robot whose inertial parameters and friction differ from nominal by up to ``pert
 held-out ``holdout.npz``), its torques by inverse dynamics plus Gaussian noise of ``noise`` times
 each joint's effort limit (:func:`youbot_model.identify.synthetic_log`), and the true parameters
 stored beside them (:func:`youbot_model.identify.truth_arrays`).
+
+:func:`record` writes the same two logs from an engine instead
+(:func:`control.experiments.recordings.record_excitation`: MuJoCo, the URDF's damping and friction
+loss, a true stiction; or the Pinocchio plant), driven along ``frantic`` (seeds 0 and 1), or the
+training run along a designed excitation (:func:`control.core.trajectories.load_trajectory`) and
+the held-out run along ``frantic`` seed 1: a held-out trajectory the fit has never seen.
 """
 
 from __future__ import annotations
@@ -19,8 +25,13 @@ import numpy as np
 import youbot_model as ym
 from control.experiments.scenarios import frantic_reference
 from youbot_model import identify as idf
+from youbot_model.exceptions import OptionError
 
-__all__ = ["RUNS", "SyntheticLog", "synthesize"]
+__all__ = ["RUNS", "SOURCES", "SyntheticLog", "record", "synthesize"]
+
+#: Where ``youbot identify --synthesize`` takes its torques from: inverse dynamics of a perturbed
+#: robot (:func:`synthesize`), or an engine's closed-loop run of the URDF's robot (:func:`record`).
+SOURCES = ("inverse-dynamics", "mujoco", "pinocchio")
 
 #: (name, seed of the frantic excitation, offset of the noise seed from the robot's seed).
 RUNS = (("train", 0, 10), ("holdout", 1, 20))
@@ -72,4 +83,48 @@ def synthesize(out: Path, perturb: float = 0.5, noise: float = 0.01, seed: int =
         arrays: dict[str, Any] = {**log, **truth}
         np.savez_compressed(path, **arrays)
         logs.append(SyntheticLog(name, path, int(log["t"].size), ref_seed, seed + offset))
+    return logs
+
+
+def record(out: Path, plant: str = "mujoco", noise: float = 0.01, seed: int = 3, duration: float = 30.0,
+           excitation: str | Path | None = None) -> list[SyntheticLog]:  # fmt: skip
+    """Write ``out/train.npz`` and ``out/holdout.npz`` recorded on an engine (module docstring).
+
+    Args:
+        out: the directory to write into (created).
+        plant: ``"mujoco"`` or ``"pinocchio"``.
+        noise: torque noise standard deviation, a fraction of each joint's effort limit.
+        seed: the noise's seeds are ``seed + 10`` and ``seed + 20``.
+        duration: length of each run [s].
+        excitation: a designed excitation's CSV (``youbot identify design``) for the training
+            run (the held-out run follows ``frantic`` seed 1), or None for ``frantic`` seeds 0 and 1.
+
+    Returns:
+        The two logs, train first (``reference_seed`` −1 for the designed excitation).
+
+    Raises:
+        OptionError: an excitation of another joint count than the youBot's.
+        LogError: an unreadable excitation file.
+    """
+    from control.experiments.recordings import record_excitation, write_recording
+
+    robot = ym.load("fixed")
+    table = None
+    if excitation is not None:
+        from control.core.trajectories import load_trajectory
+
+        table = load_trajectory(excitation)
+        if table.n != robot.model.nv:
+            raise OptionError(f"excitation {excitation}: a trajectory of {table.n} joints, the youBot has "
+                              f"{robot.model.nv}")  # fmt: skip
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    logs = []
+    for name, ref_seed, offset in RUNS:
+        designed = table is not None and name == "train"
+        reference = table if designed else None
+        rec = record_excitation(robot, reference, duration, plant=plant, noise=noise, seed=seed + offset,
+                                reference_seed=ref_seed)  # fmt: skip
+        path = write_recording(rec, out / f"{name}.npz")
+        logs.append(SyntheticLog(name, path, int(rec["t"].size), -1 if designed else ref_seed, seed + offset))
     return logs

@@ -61,6 +61,7 @@ import pinocchio as pin
 import youbot_model as ym
 from control.core.trajectories import Circle, Line
 from control.experiments import kinematic
+from control.experiments.belief import belief_controller, check_belief
 from control.experiments.controllers import CONTROLLERS, NN_OPTIONS, NOMINAL_COULOMB_WIDTH, make_controller
 from control.experiments.kinematic import KinematicResult
 from control.experiments.results import save, write_run
@@ -387,6 +388,8 @@ def run_scenario(
     revolutions: int = 25,
     robot: Any = None,  # a robot name, a URDF path, a pinocchio.RobotWrapper or None
     tool: str | None = None,
+    belief: str | Path | pin.Model | None = None,
+    reference: Any = None,  # a joint reference replacing frantic's (e.g. a TabulatedTrajectory)
     **sim_options: Any,
 ) -> Any:
     """Build and run a scenario of any kind; see the module docstring.
@@ -422,6 +425,13 @@ def run_scenario(
             ``params``).
         tool: the run's tool frame (the plant's, the logged tool poses, ``hold``'s push);
             default :func:`youbot_model.tool_frame`'s (``gripper_tip`` on the youBot).
+        belief: the controller's belief, unperturbed (:mod:`control.experiments.belief`): a
+            parameter file (e.g. identified) or a ``pinocchio.Model``; ``params`` stays the
+            plant's; the metrics add ``belief``.  Not with ``perturb`` > 0, another robot or
+            tool, a kinematic scenario, ``teach`` or ``yield``.
+        reference: a joint reference (``sample(t) -> JointSample``, e.g.
+            :func:`control.core.trajectories.periodic.load_trajectory`'s table) instead of
+            ``frantic``'s excitation; the run starts on it at t = 0.  ``frantic`` only.
         **sim_options: extra :class:`~control.sim.simulation.SimConfig` fields (noise_q, ...).
 
     Returns:
@@ -436,11 +446,17 @@ def run_scenario(
     from control.sim.plants import make_plant
 
     entry = get(name)
+    if reference is not None and name != "frantic":
+        raise OptionError(f"a reference (--trajectory) replaces the excitation of frantic; scenario {name!r} "
+                          "has its own")  # fmt: skip
+    if belief is not None:
+        check_belief(name, closed_loop=entry.kind != KINEMATIC, runner=getattr(entry, "runner", None)
+                     is not None, robot=robot, tool=tool, perturb=perturb, default_tool=TOOL)  # fmt: skip
     if robot is not None and not (isinstance(robot, str) and robot == YOUBOT):
         return _run_any_arm(entry, robot, tool, plant=plant, controller=controller, period=period,
                             jitter=jitter, duration=duration, perturb=perturb, seed=seed, out=out,
                             controller_options=controller_options, observer=observer,
-                            rich_friction=rich_friction, **sim_options)  # fmt: skip
+                            rich_friction=rich_friction, reference=reference, **sim_options)  # fmt: skip
     if tool is not None and tool != TOOL:
         if not getattr(entry, "any_arm", False):
             raise OptionError(f"scenario {name!r} guides the youBot's tool frame {TOOL!r}; --tool applies to "
@@ -448,7 +464,7 @@ def run_scenario(
         return _run_any_arm(entry, ym.load(entry.base, params), tool, plant=plant, controller=controller,
                             period=period, jitter=jitter, duration=duration, perturb=perturb, seed=seed,
                             out=out, controller_options=controller_options, observer=observer,
-                            rich_friction=rich_friction, **sim_options)  # fmt: skip
+                            rich_friction=rich_friction, reference=reference, **sim_options)  # fmt: skip
     if entry.kind == KINEMATIC:
         return run_kinematic(name, period=period, revolutions=revolutions, out=out)
     sc: Scenario = entry
@@ -468,10 +484,14 @@ def run_scenario(
             save(result, out, ym.load(sc.base, params))
         return result
     robot = ym.load(sc.base, params)
-    setup = sc.build(robot)
-    believed = perturbed_model(robot.model, p, seed) if p > 0 else robot.model
-    ctrl = make_controller(kind, robot.model, believed, period, p == 0.0, sc.bandwidth, plant,
-                           **(controller_options or {}))  # fmt: skip
+    setup = _with_reference(sc.build(robot), reference, robot.model)
+    if belief is None:
+        believed = perturbed_model(robot.model, p, seed) if p > 0 else robot.model
+        ctrl = make_controller(kind, robot.model, believed, period, p == 0.0, sc.bandwidth, plant,
+                               **(controller_options or {}))  # fmt: skip
+    else:  # the belief as given (control.experiments.belief)
+        (ctrl, label), p = belief_controller(kind, robot.model, belief, sc.base, period, sc.bandwidth, plant,
+                                             controller_options), 0.0  # fmt: skip
     guidance = None
     if setup.cartesian:
         from control.core.guidance import JacobianGuidance
@@ -489,6 +509,8 @@ def run_scenario(
                       guidance=guidance, q0=setup.q0, dq0=setup.dq0, on_step=watch)  # fmt: skip
     metrics = {"scenario": name, "plant": plant, "controller": kind, "perturb": p, "seed": seed,
                "base": sc.base, "params": params, **result.metrics}  # fmt: skip
+    if belief is not None:
+        metrics["belief"] = label
     if rich_friction:
         metrics["rich_friction"] = True
     if watch is not None:
@@ -502,11 +524,27 @@ def run_scenario(
     return result
 
 
+def _with_reference(setup: Setup, reference: Any, model: pin.Model) -> Setup:
+    """``setup`` with its joint reference replaced by ``reference`` (if not None), the run starting on
+    it at t = 0.
+
+    Raises:
+        OptionError: a reference of another number of joints than ``model``.
+    """
+    if reference is None:
+        return setup
+    s = reference.sample(0.0)
+    if np.shape(s.q) != (model.nq,) or np.shape(s.dq) != (model.nv,):
+        raise OptionError(f"the reference moves {np.size(s.q)} joints; the model {model.name!r} has "
+                          f"{model.nq}")  # fmt: skip
+    return setup._replace(reference=reference, q0=np.array(s.q, dtype=float), dq0=np.array(s.dq, dtype=float))
+
+
 def _run_any_arm(entry: Any, robot: str | Path | pin.RobotWrapper, tool: str | None, *, plant: str,
                  controller: str | None, period: float, jitter: float, duration: float | None,
                  perturb: float | None, seed: int, out: str | Path | None,
                  controller_options: dict[str, Any] | None, observer: bool | None, rich_friction: bool,
-                 **sim_options: Any) -> SimResult:  # fmt: skip
+                 reference: Any = None, **sim_options: Any) -> SimResult:  # fmt: skip
     """:func:`run_scenario` of a joint-space scenario on another arm (or with another tool)."""
     from control.sim.plants import make_plant
 
@@ -523,7 +561,7 @@ def _run_any_arm(entry: Any, robot: str | Path | pin.RobotWrapper, tool: str | N
     tool = ym.tool_frame(rob, tool)
     label = str(getattr(rob, "robot_name", None) or rob.model.name)
     p = sc.perturb if perturb is None else float(perturb)
-    setup = sc.build(rob, tool=tool)
+    setup = _with_reference(sc.build(rob, tool=tool), reference, rob.model)
     believed = perturbed_model(rob.model, p, seed) if p > 0 else rob.model
     ctrl = make_controller(kind, rob.model, believed, period, p == 0.0, sc.bandwidth, plant,
                            **(controller_options or {}))  # fmt: skip

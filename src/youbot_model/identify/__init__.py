@@ -43,6 +43,11 @@ identify as idf; idf.identify(...)``):
 * :mod:`~youbot_model.identify.preprocessing`: resampling, the zero-phase filter, the derivatives,
   the trimming and the regressor rows (:class:`FilterSettings`, :func:`prepare`,
   :func:`regressors`);
+* :mod:`~youbot_model.identify.friction`: the friction models (viscous + Coulomb, Stribeck,
+  asymmetric Coulomb, each also stiction-aware) and the stick band of a recording
+  (:class:`FrictionModel`, :func:`stick_band`, :func:`static_band`);
+* :mod:`~youbot_model.identify.selection`: every friction model fitted and one selected on
+  held-out data or by cross-validation (:func:`fit_candidate`, :func:`select_model`);
 * :mod:`~youbot_model.identify.wls`: the weighted least squares and its standard errors;
 * :mod:`~youbot_model.identify.physical`: the log-Cholesky parametrisation
   (:func:`log_cholesky`), the physically consistent fit and the χ² test of the WLS estimate;
@@ -66,7 +71,22 @@ from youbot_model.identify.checks import (
     limit_problems,
     time_problems,
 )
-from youbot_model.identify.fit import identify
+from youbot_model.identify.fit import MIN_MOVING, MIN_RANGE, identify
+from youbot_model.identify.friction import (
+    FRICTION_LAWS,
+    FRICTION_MODELS,
+    STICK_DWELL,
+    STRIBECK_GRID,
+    FrictionModel,
+    StickBand,
+    friction_columns,
+    friction_model,
+    friction_torque,
+    static_band,
+    stick_band,
+    stuck_samples,
+    velocity_noise,
+)
 from youbot_model.identify.params_io import gripper_parameters, link_parameters, write_params
 from youbot_model.identify.physical import log_cholesky, pseudo_inertia
 from youbot_model.identify.preprocessing import (
@@ -76,6 +96,7 @@ from youbot_model.identify.preprocessing import (
     FilterSettings,
     Samples,
     filter_settings,
+    make_lowpass,
     prepare,
     regressors,
     sample_period,
@@ -106,6 +127,15 @@ from youbot_model.identify.ros import (
     read_bag,
     read_rostopic_csv,
 )
+from youbot_model.identify.selection import (
+    SELECTION_TOLERANCE,
+    Candidate,
+    FitData,
+    HeldOut,
+    cross_validation,
+    fit_candidate,
+    select_model,
+)
 from youbot_model.identify.synthetic import (
     TRUTH_FIELDS,
     perturbed_robot,
@@ -123,27 +153,44 @@ __all__ = [
     "CSV_TIME",
     "DEFAULT_CUTOFF",
     "DEFAULT_ORDER",
+    "FRICTION_LAWS",
+    "FRICTION_MODELS",
     "GAP_FACTOR",
     "JOINT_STATE_TYPES",
     "LIMIT_TOLERANCE",
+    "MIN_MOVING",
+    "MIN_RANGE",
     "PARAMETER_NAMES",
     "PARAMETER_UNITS",
     "PERIOD_RANGE",
+    "SELECTION_TOLERANCE",
+    "STICK_DWELL",
+    "STRIBECK_GRID",
     "TRUTH_FIELDS",
+    "Candidate",
     "Consistency",
     "Evaluation",
     "FilterSettings",
+    "FitData",
+    "FrictionModel",
+    "HeldOut",
     "IdentificationResult",
     "JointStates",
     "Recording",
     "Samples",
+    "StickBand",
     "WLSFit",
     "bag_path",
     "base_parameter_labels",
     "body_labels",
     "convert_convention",
+    "cross_validation",
     "enforce",
     "filter_settings",
+    "fit_candidate",
+    "friction_columns",
+    "friction_model",
+    "friction_torque",
     "gripper_parameters",
     "identify",
     "increasing_order",
@@ -152,6 +199,7 @@ __all__ = [
     "link_parameters",
     "load_recording",
     "log_cholesky",
+    "make_lowpass",
     "perturbed_robot",
     "prepare",
     "pseudo_inertia",
@@ -161,10 +209,15 @@ __all__ = [
     "regressors",
     "sample_period",
     "save_csv",
+    "select_model",
+    "static_band",
+    "stick_band",
     "stored_truth",
+    "stuck_samples",
     "synthetic_log",
     "time_problems",
     "truth_arrays",
+    "velocity_noise",
     "weighted_least_squares",
     "write_params",
 ]

@@ -71,6 +71,30 @@ def _physical_with_margin(pi10: np.ndarray) -> bool:
     return True
 
 
+def _write_friction(joints: dict[str, Any], result: IdentificationResult) -> None:
+    """The identified friction law per joint (keys of :func:`write_params`), old keys replaced."""
+    n, fm = result.n, result.friction_model
+    phi = result.physical_friction
+    delta = result.asymmetry
+    for i, jname in enumerate(result.model.names[1:]):
+        entry = joints[jname]
+        for key in _FRICTION_KEYS:
+            entry.pop(key, None)
+        entry["damping"] = float(phi[i])
+        entry["friction"] = float(phi[n + i])
+        f_s = None if result.static_friction is None else float(result.static_friction[i])
+        if fm.stribeck and result.stribeck_velocity is not None:
+            entry["friction_static"], entry["stribeck_velocity"] = f_s, float(result.stribeck_velocity[i])
+        elif fm.stick and result.stick is not None and f_s is not None and f_s > phi[n + i]:
+            entry["friction_static"], entry["stribeck_velocity"] = f_s, float(result.stick.velocity[i])
+        if fm.asymmetric:
+            entry["friction_asymmetry"] = float(np.clip(delta[i], -phi[n + i], phi[n + i]))
+
+
+#: The optional friction keys of a parameter file's joint entry (beyond damping and friction).
+_FRICTION_KEYS = ("friction_static", "stribeck_velocity", "friction_asymmetry")
+
+
 def write_params(result: IdentificationResult, path: str | Path, base_params: str | Path = "kuka") -> Path:
     """Write the identified physical robot as a parameter file (layout of ``urdf/params/kuka.yaml``).
 
@@ -87,8 +111,14 @@ def write_params(result: IdentificationResult, path: str | Path, base_params: st
       inertias, boxes of fixed size, scale with them): ``s = 1`` when the remainder is physical,
       else half the largest factor that leaves a physical remainder (``scipy.linalg.eigh`` of the
       pseudo-inertias); ``identification.gripper_mass_scale`` records ``s``;
-    * ``joints.arm_joint_i``: ``damping`` = d_i, ``friction`` = f_i of the physical fit;
-    * ``name``, ``about`` and an ``identification`` section (source, settings, RMS).
+    * ``joints.arm_joint_i``: ``damping`` = d_i, ``friction`` = f_i of the physical fit, and the
+      identified friction law's further terms (:mod:`~youbot_model.identify.friction`): a
+      Stribeck law's ``friction_static`` f_s [N·m] and ``stribeck_velocity`` v_s [rad/s]; a
+      stiction-aware model's static band as ``friction_static`` with its stick velocity as
+      ``stribeck_velocity`` (when the band lies above the Coulomb level); an asymmetric law's
+      ``friction_asymmetry`` δ [N·m] (the + direction's level is f + δ, the − direction's f − δ);
+    * ``name``, ``about`` and an ``identification`` section (source, settings, RMS, the friction
+      model, how it was selected and the stick velocities).
 
     ``arm_link_0`` and the base are not identifiable on the fixed arm and are kept.  So
     ``youbot_model.load("fixed", params=path).model`` has exactly the identified inertias
@@ -150,10 +180,7 @@ def write_params(result: IdentificationResult, path: str | Path, base_params: st
     if scale != 1.0:
         data["gripper"]["palm"]["mass"] = float(data["gripper"]["palm"]["mass"]) * scale
         data["gripper"]["finger"]["mass"] = float(data["gripper"]["finger"]["mass"]) * scale
-    n = model.nv
-    for i, jname in enumerate(model.names[1:]):
-        data["joints"][jname]["damping"] = float(result.physical_friction[i])
-        data["joints"][jname]["friction"] = float(result.physical_friction[n + i])
+    _write_friction(data["joints"], result)
     data["name"] = path.stem
     data["about"] = f"identified from {result.source} (everything else from {params_path(base_params).name})"
     data["identification"] = {
@@ -162,6 +189,9 @@ def write_params(result: IdentificationResult, path: str | Path, base_params: st
         "settings": {k: v for k, v in result.settings._asdict().items()},
         "gripper_mass_scale": scale,
         "physical_residual_rms_Nm": [float(v) for v in result.physical_residual_rms],
+        "friction_model": result.friction_model.name,
+        "friction_selected_on": result.selected_on,
+        "stick_velocity": None if result.stick is None else [float(v) for v in result.stick.velocity],
     }
     header = ("# youBot parameters identified by youbot_model.identify (tools/identify.py).  SI units: m,\n"
               "# rad, kg, kg*m^2, N*m, N*m*s/rad.  Links arm_link_1..5 and the joints' damping and friction\n"

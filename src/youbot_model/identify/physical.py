@@ -169,18 +169,26 @@ def reduce_problem(A: np.ndarray, y: np.ndarray, wls: WLSFit, bp: dynamics.BaseP
 
 
 def physical_fit(model: pin.Model, red: ReducedProblem, phi_wls: np.ndarray, eps: float, known: np.ndarray,
-                 free: int | None = None, max_nfev: int | None = None) -> tuple[np.ndarray, np.ndarray, str]:
-    """The log-Cholesky fit (module docstring); returns (π (10 nb,) [kg, kg·m, kg·m²], [d; f] (2n,)
-    [N·m·s/rad, N·m], the optimiser's status).
+                 free: int | None = None, max_nfev: int | None = None,
+                 T: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, str]:  # fmt: skip
+    """The log-Cholesky fit (module docstring); returns (π (10 nb,) [kg, kg·m, kg·m²], the friction
+    coefficients φ (m,) (``[d; f]`` [N·m·s/rad, N·m] and the friction model's further terms,
+    :mod:`~youbot_model.identify.friction`), the optimiser's status).
 
     ``phi_wls`` is the WLS friction (the start), ``eps`` the prior's weight ε, ``known`` the known
-    parts (10 nb,) and ``max_nfev`` the evaluations at most (default 400).
+    parts (10 nb,) and ``max_nfev`` the evaluations at most (default 400).  The friction is
+    ``φ = T u`` with ``u = ψ² ≥ 0`` (``T``: the model's
+    :meth:`~youbot_model.identify.friction.FrictionModel.nonnegative_map`; default the identity,
+    ``d, f ≥ 0``).
 
     Body b is ``known_b + π(θ_b)``.  ``free``: a body whose 10 parameters are fitted whole as plain
     (unconstrained, possibly non-physical) numbers instead, with the prior
     ``ε (π_b − π_b,nom) / scale`` (used to find which body makes an estimate inconsistent)."""  # fmt: skip
-    n, nb = model.nv, model.njoints - 1
+    nb = model.njoints - 1
     P = 10 * nb
+    m = red.Rf.shape[1]
+    T = np.eye(m) if T is None else np.asarray(T, dtype=float)
+    RfT = red.Rf @ T
     pi_nom = dynamics.parameter_vector(model)
     known = known.copy()
     labels = body_labels(model)
@@ -191,7 +199,7 @@ def physical_fit(model: pin.Model, red: ReducedProblem, phi_wls: np.ndarray, eps
         fb = slice(10 * free, 10 * free + 10)
         theta0[fb], known[fb] = pi_nom[fb], 0.0
         D[fb] = eps / _parameter_scale(pi_nom[fb])
-    prior_jac = np.hstack([np.diag(D), np.zeros((P, 2 * n))])
+    prior_jac = np.hstack([np.diag(D), np.zeros((P, m))])
 
     def params(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         pi, jac = _from_log_cholesky(x[:P], nb, free)
@@ -199,18 +207,19 @@ def physical_fit(model: pin.Model, red: ReducedProblem, phi_wls: np.ndarray, eps
 
     def residual(x: np.ndarray) -> np.ndarray:
         pi, _ = params(x)
-        return np.concatenate([red.RK @ pi + red.Rf @ (x[P:] ** 2) - red.c, D * (x[:P] - theta0)])
+        return np.concatenate([red.RK @ pi + RfT @ (x[P:] ** 2) - red.c, D * (x[:P] - theta0)])
 
     def jacobian(x: np.ndarray) -> np.ndarray:
         _, jac = params(x)
-        return np.vstack([np.hstack([red.RK @ jac, red.Rf * (2.0 * x[P:])[None, :]]), prior_jac])
+        return np.vstack([np.hstack([red.RK @ jac, RfT * (2.0 * x[P:])[None, :]]), prior_jac])
 
-    psi0 = np.sqrt(np.maximum(phi_wls, 1e-3 * max(float(np.abs(phi_wls).max()), 1e-6)))
+    u0 = np.linalg.solve(T, phi_wls)
+    psi0 = np.sqrt(np.maximum(u0, 1e-3 * max(float(np.abs(u0).max()), 1e-6)))
     options = dict(_FIT, max_nfev=max_nfev or _FIT["max_nfev"])
     sol = scipy.optimize.least_squares(residual, np.concatenate([theta0, psi0]), jac=jacobian, method="lm",
                                        x_scale="jac", **options)  # fmt: skip
     pi, _ = params(sol.x)
-    return pi, sol.x[P:] ** 2, f"{sol.message} ({sol.nfev} evaluations)"
+    return pi, T @ (sol.x[P:] ** 2), f"{sol.message} ({sol.nfev} evaluations)"
 
 
 def _distance2(red: ReducedProblem, wls: WLSFit, pi: np.ndarray, phi: np.ndarray) -> float:
@@ -220,15 +229,17 @@ def _distance2(red: ReducedProblem, wls: WLSFit, pi: np.ndarray, phi: np.ndarray
 
 
 def consistency_test(model: pin.Model, bp: dynamics.BaseParameters, red: ReducedProblem, wls: WLSFit,
-                     pi: np.ndarray, phi: np.ndarray, eps: float,
-                     known: np.ndarray) -> Consistency:  # fmt: skip
+                     pi: np.ndarray, phi: np.ndarray, eps: float, known: np.ndarray,
+                     T: np.ndarray | None = None,
+                     names: tuple[str, ...] = ("d", "f")) -> Consistency:  # fmt: skip
     """The χ² test of the module docstring; when it fails, the body whose release (its
     parameters unconstrained, the others kept physical) brings ``d²`` lowest.
 
-    ``pi`` (10 nb,) [kg, kg·m, kg·m²] and ``phi`` (2n,) [N·m·s/rad, N·m] are the physical fit;
-    ``eps`` and ``known`` as for :func:`physical_fit`."""
+    ``pi`` (10 nb,) [kg, kg·m, kg·m²] and ``phi`` (m,) (``[d; f]`` [N·m·s/rad, N·m], then the
+    blocks ``names`` beyond) are the physical fit; ``eps``, ``known`` and ``T`` as for
+    :func:`physical_fit`."""
     d2 = _distance2(red, wls, pi, phi)
-    p = bp.rank + 2 * model.nv
+    p = bp.rank + phi.size
     threshold = float(scipy.stats.chi2.ppf(CONSISTENCY_LEVEL, p))
     z = (np.concatenate([bp.regroup @ pi, phi]) - wls.theta) / wls.stderr
     k = int(np.argmax(np.abs(z)))
@@ -237,12 +248,13 @@ def consistency_test(model: pin.Model, bp: dynamics.BaseParameters, red: Reduced
         worst = base_parameter_labels(model, bp)[k]
     else:
         j = k - bp.rank
-        worst = f"{joints[j % model.nv]}.{'d' if j < model.nv else 'f'}"
+        worst = f"{joints[j % model.nv]}.{names[j // model.nv]}"
     body, body_d2 = None, None
     if d2 > threshold:
         released = []
         for b in range(model.njoints - 1):
-            pi_b, phi_b, _ = physical_fit(model, red, wls.theta[bp.rank :], eps, known, free=b, max_nfev=200)
+            pi_b, phi_b, _ = physical_fit(model, red, wls.theta[bp.rank :], eps, known, free=b, max_nfev=200,
+                                          T=T)  # fmt: skip
             released.append(_distance2(red, wls, pi_b, phi_b))
         b = int(np.argmin(released))
         body, body_d2 = body_labels(model)[b], released[b]

@@ -50,6 +50,7 @@ __all__ = [
     "FilterSettings",
     "Samples",
     "filter_settings",
+    "make_lowpass",
     "prepare",
     "regressors",
     "sample_period",
@@ -101,6 +102,12 @@ class Samples(NamedTuple):
             filter; the regressor's must be too, or the friction estimate is biased).
         period: sampling period [s].
         resampled: True when the log was not uniformly sampled and was resampled.
+        dq_measured: the velocities as logged (N, n) [rad/s], unfiltered (the derivative of the
+            logged positions when the log has none): the stick band is detected on them
+            (:mod:`~youbot_model.identify.friction`).
+        dq_untrimmed: the filtered velocities before the trimming (N + 2 k, n) [rad/s] (friction
+            columns are filtered on the whole log, like :attr:`coulomb`, and then trimmed).
+        trimmed: k, the samples dropped at each end.
     """
 
     t: np.ndarray
@@ -112,6 +119,9 @@ class Samples(NamedTuple):
     coulomb: np.ndarray
     period: float
     resampled: bool
+    dq_measured: np.ndarray
+    dq_untrimmed: np.ndarray
+    trimmed: int
 
 
 def filter_settings(cutoff: Any, order: Any, trim: Any, decimate: Any, coulomb_width: Any,
@@ -164,6 +174,35 @@ def sample_period(t: np.ndarray) -> tuple[float, bool]:
     return h, bool(np.max(np.abs(dt - h)) <= _UNIFORM * h)
 
 
+def make_lowpass(settings: FilterSettings, period: float, size: int):
+    """The zero-phase low-pass of ``settings`` (module docstring) for signals of ``size`` samples
+    ``period`` [s] apart, a function of an (N, ...) array; the identity without a filter.
+
+    Raises:
+        OptionError: the filter cannot be computed at this sampling rate.
+    """
+    if settings.cutoff is None:
+        return lambda x: x
+    cutoff = settings.cutoff
+    sos = scipy.signal.butter(settings.order, cutoff, fs=1.0 / period, output="sos")
+    pad = min(size - 1, math.ceil(3.0 / (cutoff * period)))
+
+    def lowpass(x: np.ndarray) -> np.ndarray:
+        try:
+            y = scipy.signal.sosfiltfilt(sos, x, axis=0, padtype="odd", padlen=pad)
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            y, why = None, f" ({type(exc).__name__}: {exc})"
+        else:
+            why = ""
+        if y is None or not np.all(np.isfinite(y)):
+            raise OptionError(f"cutoff: a {cutoff:g} Hz filter of a log sampled at {1.0 / period:.6g} Hz "
+                              f"cannot be computed{why}: is the time column in seconds? (--cutoff 0: "
+                              "no filter)") from None  # fmt: skip
+        return y
+
+    return lowpass
+
+
 def prepare(recording: object, settings: FilterSettings) -> Samples:
     """Resample (if needed), filter, differentiate and trim a recording (module docstring).
 
@@ -185,33 +224,14 @@ def prepare(recording: object, settings: FilterSettings) -> Samples:
     need = max(_SG_WINDOW, 3 * settings.order * 2 + 1) + 1
     if t.size < need:
         raise LogError(f"too short: {t.size} samples, the filter needs at least {need}", r.source, "t")
-    if settings.cutoff is not None:
-        cutoff = settings.cutoff
-        sos = scipy.signal.butter(settings.order, cutoff, fs=1.0 / h, output="sos")
-        pad = min(t.size - 1, math.ceil(3.0 / (cutoff * h)))
-
-        def lowpass(x: np.ndarray) -> np.ndarray:
-            try:
-                y = scipy.signal.sosfiltfilt(sos, x, axis=0, padtype="odd", padlen=pad)
-            except (np.linalg.LinAlgError, ValueError) as exc:
-                y, why = None, f" ({type(exc).__name__}: {exc})"
-            else:
-                why = ""
-            if y is None or not np.all(np.isfinite(y)):
-                raise OptionError(f"cutoff: a {cutoff:g} Hz filter of a log sampled at {1.0 / h:.6g} Hz "
-                                  f"cannot be computed{why}: is the time column in seconds? (--cutoff 0: "
-                                  "no filter)") from None  # fmt: skip
-            return y
-    else:
-
-        def lowpass(x: np.ndarray) -> np.ndarray:
-            return x
+    lowpass = make_lowpass(settings, h, t.size)
 
     def derivative(x: np.ndarray) -> np.ndarray:
         return scipy.signal.savgol_filter(x, _SG_WINDOW, _SG_DEGREE, deriv=1, delta=h, axis=0)
 
     qf = lowpass(q)
     dqf = derivative(qf) if dq is None else lowpass(dq)
+    dq_measured = derivative(q) if dq is None else dq
     ddqf = derivative(dqf)
     tauf = lowpass(tau)
     coulomb = lowpass(np.tanh(dqf / settings.coulomb_width))
@@ -222,7 +242,7 @@ def prepare(recording: object, settings: FilterSettings) -> Samples:
         raise LogError(f"too short: {t.size} samples, {left} left after trimming {settings.trim:g} s at "
                        f"each end (at least {_MIN_SAMPLES} needed)", r.source, "t")  # fmt: skip
     return Samples(t[keep], qf[keep], dqf[keep], ddqf[keep], tauf[keep], tau[keep], coulomb[keep], h,
-                   not uniform)
+                   not uniform, dq_measured[keep], dqf, k)
 
 
 def regressors(model: pin.Model, s: Samples, every: int, w: float,

@@ -5,7 +5,8 @@
 
 The rows ``A = [Y_b, Y_F]`` (one per sample and joint) and the filtered torques ``y`` are solved
 by ordinary least squares first; the residual of each joint gives its noise level
-``σ_j² = Σ_k r_kj² / (N − p/n)`` (N samples, p = rank + 2n parameters, n joints); the rows of
+``σ_j² = Σ_k r_kj² / (N − p/n)`` (N samples, p = rank + the friction model's coefficients, n
+joints; a stiction-aware fit counts only the joint's rows outside its stick band); the rows of
 joint ``j`` are weighted by ``1/σ_j`` and solved again (``iterations`` times, default 1; the
 columns are scaled to unit norm for the solve, ``numpy.linalg.lstsq``).  With ``W = diag(1/σ_j)``
 the weights of the last solve, ``Ã = W A`` and ``r̃ = W (y − A θ̂)``, the covariance and the
@@ -27,10 +28,12 @@ from youbot_model.exceptions import LogError
 __all__ = ["WLSFit", "weighted_least_squares"]
 
 
-def _per_joint(r: np.ndarray, n: int, dof: float) -> np.ndarray:
-    """Per-joint residual standard deviation from stacked residuals (N n,)."""
-    R = r.reshape(-1, n)
-    return np.sqrt(np.sum(R * R, axis=0) / max(R.shape[0] - dof, 1.0))
+def _per_joint(r: np.ndarray, n: int, dof: float, mask: np.ndarray) -> np.ndarray:
+    """Per-joint residual standard deviation from stacked residuals (N n,) over the rows of
+    ``mask`` (N n,)."""
+    R, M = r.reshape(-1, n), mask.reshape(-1, n)
+    count = M.sum(axis=0)
+    return np.sqrt(np.sum(np.where(M, R * R, 0.0), axis=0) / np.maximum(count - dof, 1.0))
 
 
 class WLSFit(NamedTuple):
@@ -54,7 +57,8 @@ class WLSFit(NamedTuple):
     condition: float
 
 
-def weighted_least_squares(A: np.ndarray, y: np.ndarray, n: int, iterations: int, where: str) -> WLSFit:
+def weighted_least_squares(A: np.ndarray, y: np.ndarray, n: int, iterations: int, where: str,
+                           mask: np.ndarray | None = None) -> WLSFit:  # fmt: skip
     """OLS, then ``iterations`` re-weighted solves (module docstring).
 
     Args:
@@ -63,16 +67,20 @@ def weighted_least_squares(A: np.ndarray, y: np.ndarray, n: int, iterations: int
         n: number of joints.
         iterations: re-weightings after the OLS solve (>= 0).
         where: the log's source, for the messages.
+        mask: the rows (N n,) the fit uses (None: all); the others get weight 0 (a
+            stiction-aware fit's stuck rows, :mod:`~youbot_model.identify.friction`).
 
     Raises:
         LogError: the log does not excite every column (a zero column or rank < p).
     """
     p = A.shape[1]
+    mask = np.ones(A.shape[0], bool) if mask is None else np.asarray(mask, bool)
+    A = A * mask[:, None]
     col = np.linalg.norm(A, axis=0)
     if np.any(col == 0.0):
         raise LogError(f"the log does not excite regressor column(s) {np.flatnonzero(col == 0.0).tolist()}: "
                        "no torque depends on them", where)  # fmt: skip
-    w = np.ones(A.shape[0])
+    w = mask.astype(float)
     floor = 1e-15 * max(1.0, float(np.abs(y).max()))
     for it in range(iterations + 1):
         Aw = A * w[:, None] / col[None, :]
@@ -83,11 +91,11 @@ def weighted_least_squares(A: np.ndarray, y: np.ndarray, n: int, iterations: int
                            f"{rank} < {p} (condition {cond:.3g}); use an exciting trajectory",
                            where)  # fmt: skip
         theta = z / col
-        sigma = np.maximum(_per_joint(y - A @ theta, n, p / n), floor)
+        sigma = np.maximum(_per_joint(y - A @ theta, n, p / n, mask), floor)
         if it < iterations:
-            w = np.tile(1.0 / sigma, A.shape[0] // n)
+            w = np.tile(1.0 / sigma, A.shape[0] // n) * mask
     rw = (y - A @ theta) * w
-    s2 = float(rw @ rw) / max(A.shape[0] - p, 1)
+    s2 = float(rw @ rw) / max(int(mask.sum()) - p, 1)
     _, sv, Vt = np.linalg.svd(Aw, full_matrices=False)  # cov of z = s² (AwᵀAw)⁻¹
     se = np.sqrt(s2 * np.sum((Vt / sv[:, None]) ** 2, axis=0)) / col
     return WLSFit(theta, se, sigma, w, s2, float(sv[0] / sv[-1]))

@@ -75,7 +75,8 @@ class FLNOptions:
         coulomb_width: w_c [rad/s] of the smoothed Coulomb sign tanh(u / w_c).
         projection: half-width of the weight box in weight sizes (None: no box).
         adapt: integrate eq. (57) (False: frozen weights).
-        friction_init: ``"zero"`` or ``"nominal"`` (the model's damping and Coulomb coefficients).
+        friction_init: ``"zero"``, ``"nominal"`` (the model's damping and Coulomb coefficients) or
+            ``"identified"`` (the believed model's, ``init``'s).
         friction_velocity: ``"desired"`` (u = q̇_d, default) or ``"measured"`` (u = q̇).
         friction_scale: least sizes of a viscous [N·m·s/rad] and a Coulomb [N·m] weight.
         adaptation_time: τ_a [s] of the gain cap (None: ten periods).
@@ -93,7 +94,7 @@ class FLNOptions:
     coulomb_width: float = 0.005
     projection: float | None = 2.0
     adapt: bool = True
-    friction_init: Literal["zero", "nominal"] = "zero"
+    friction_init: Literal["zero", "nominal", "identified"] = "zero"
     friction_velocity: Literal["desired", "measured"] = "desired"
     friction_scale: tuple[float, float] = (1.0, 1.0)
     adaptation_time: float | None = None
@@ -140,8 +141,9 @@ class ThesisFLNController(TorqueController):
         #: (nv,) the damping part c·D̂ [N·m·s/rad] of K_v
         self.damping_gain = opt.damping_shaping * np.maximum(np.asarray(gm.damping, dtype=np.float64), 0.0)
         n = self.nv
-        if opt.friction_init == "nominal":
-            d0, f0 = np.asarray(m.damping, dtype=np.float64), np.asarray(m.friction, dtype=np.float64)
+        if opt.friction_init in ("nominal", "identified"):
+            known = m if opt.friction_init == "nominal" else gm  # the believed model's for "identified"
+            d0, f0 = np.asarray(known.damping, dtype=np.float64), np.asarray(known.friction, dtype=np.float64)
         else:
             d0, f0 = np.zeros(n), np.zeros(n)
         floor = np.repeat(np.asarray(opt.friction_scale, dtype=np.float64), n)
@@ -193,8 +195,8 @@ class ThesisFLNController(TorqueController):
             raise OptionError(f"damping_shaping: expected a number in [0, 1), got {opt.damping_shaping!r}")
         if opt.projection is not None and not (is_real(opt.projection) and opt.projection > 0):
             raise OptionError(f"projection: expected a number > 0 or None, got {opt.projection!r}")
-        if opt.friction_init not in ("zero", "nominal"):
-            raise UnknownNameError("friction_init", opt.friction_init, ("zero", "nominal"))
+        if opt.friction_init not in ("zero", "nominal", "identified"):
+            raise UnknownNameError("friction_init", opt.friction_init, ("zero", "nominal", "identified"))
         if opt.friction_velocity not in ("desired", "measured"):
             raise UnknownNameError("friction_velocity", opt.friction_velocity, ("desired", "measured"))
 

@@ -13,6 +13,9 @@ and every joint trajectory a :class:`JointSample` (``q_d, q̇_d, q̈_d`` of thes
   Ganseman, Tükel, De Schutter and Van Brussel 1997, "Optimal robot excitation and
   identification") whose position, velocity and
   acceleration stay inside given limits for *all* times, by analytic bounds.
+* :class:`FourierExcitation` and :class:`TabulatedTrajectory` — periodic joint references that
+  start at rest: a rest-to-rest Fourier series, and a table (:func:`load_trajectory` reads the
+  CSV :func:`write_trajectory` writes, e.g. ``youbot identify design``'s) repeated periodically.
 * :class:`ObjectCapture` — the ch. 4 object-capture mission: the base drives at a constant planar
   velocity while the effector, pointing down, matches a passing object.
 * :class:`OperatorFilter` — the ch. 1 ("Kinematic Guidance", last paragraphs) operator-input
@@ -37,29 +40,44 @@ start).
 One module per concept: :mod:`~control.core.trajectories.samples` (the two sample types),
 :mod:`~control.core.trajectories.profiles` (the smooth steps), :mod:`~control.core.trajectories.cartesian`
 (circle, line, object capture), :mod:`~control.core.trajectories.excitation`,
-:mod:`~control.core.trajectories.operator_filter` and :mod:`~control.core.trajectories.checks`
-(the argument checks); every public name is re-exported here.  The package imports numpy only
-(no Pinocchio).
+:mod:`~control.core.trajectories.operator_filter`, :mod:`~control.core.trajectories.periodic`
+and :mod:`~control.core.trajectories.checks` (the argument checks); every public name of these is
+re-exported here, and they import numpy only (no Pinocchio).  The optimal excitation design,
+:mod:`~control.core.trajectories.design` (Pinocchio and SciPy), is imported from its module.
 """
 
 from control.core.trajectories.cartesian import R_DOWN, Circle, Line, ObjectCapture
 from control.core.trajectories.checks import ROTATION_TOL
 from control.core.trajectories.excitation import Excitation
 from control.core.trajectories.operator_filter import OperatorFilter
+from control.core.trajectories.periodic import (
+    PERIODIC_TOL,
+    FourierExcitation,
+    TabulatedTrajectory,
+    load_trajectory,
+    trajectory_header,
+    write_trajectory,
+)
 from control.core.trajectories.profiles import PROFILES, cell_maxima, smooth_step
 from control.core.trajectories.samples import CartesianSample, JointSample
 
 __all__ = [
+    "PERIODIC_TOL",
     "PROFILES",
     "ROTATION_TOL",
     "R_DOWN",
     "CartesianSample",
     "Circle",
     "Excitation",
+    "FourierExcitation",
     "JointSample",
     "Line",
     "ObjectCapture",
     "OperatorFilter",
+    "TabulatedTrajectory",
     "cell_maxima",
+    "load_trajectory",
     "smooth_step",
+    "trajectory_header",
+    "write_trajectory",
 ]

@@ -15,7 +15,7 @@ import numpy as np
 from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError
 from youbot_model.validation import as_matrix, as_vector
 
-__all__ = ["ROTATION_TOL", "as_limits", "as_nonnegative", "as_real", "as_rotation", "as_time"]
+__all__ = ["ROTATION_TOL", "as_limits", "as_nonnegative", "as_real", "as_rotation", "as_time", "as_times"]
 
 #: Max |RᵀR − I| [1] accepted for a rotation matrix (:func:`as_rotation`).
 ROTATION_TOL = 1e-6
@@ -42,6 +42,20 @@ def as_time(t: object, name: str = "t") -> float:
     if not math.isfinite(v):
         raise NonFiniteError(f"{name}: expected a finite time [s], got {v!r}")
     return v
+
+
+def as_times(times: object) -> np.ndarray:
+    """``times`` as a finite float vector (N,) [s], or raise :class:`ShapeError` /
+    :class:`NonFiniteError` with the offending value."""
+    try:
+        ts = np.asarray(times, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ShapeError(f"times: expected a vector of times [s], got {times!r:.80}") from exc
+    if ts.ndim != 1:
+        raise ShapeError(f"times: expected a vector of times [s], got shape {ts.shape}")
+    if not np.all(np.isfinite(ts)):
+        raise NonFiniteError(f"times: expected finite times [s], got {np.array2string(ts, threshold=8)}")
+    return ts
 
 
 def as_real(x: object, name: str, unit: str) -> float:

@@ -14,11 +14,11 @@ import math
 
 import numpy as np
 
-from control.core.trajectories.checks import as_limits, as_nonnegative, as_time
+from control.core.trajectories.checks import as_limits, as_nonnegative, as_time, as_times
 from control.core.trajectories.profiles import cell_maxima, smooth_step
 from control.core.trajectories.samples import JointSample
 from youbot_model.configuration import JointCoordinates
-from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError, UnknownNameError
+from youbot_model.exceptions import OptionError, ShapeError, UnknownNameError
 from youbot_model.validation import as_positive, as_seed, as_vector, is_integer
 
 __all__ = ["Excitation"]
@@ -315,13 +315,5 @@ class Excitation:
 
     def sample_many(self, times: object) -> JointSample:
         """:meth:`sample` at many times (N,) [s] at once: fields of shape (N, n)."""
-        try:
-            ts = np.asarray(times, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ShapeError(f"times: expected a vector of times [s], got {times!r}") from exc
-        if ts.ndim != 1:
-            raise ShapeError(f"times: expected a vector of times [s], got shape {ts.shape}")
-        if not np.all(np.isfinite(ts)):
-            raise NonFiniteError(f"times: expected finite times [s], got {np.array2string(ts)}")
-        q, dq, ddq = self._eval(ts)
+        q, dq, ddq = self._eval(as_times(times))
         return JointSample(q if self._coords is None else self._coords.configuration(q), dq, ddq)

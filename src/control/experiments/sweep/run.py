@@ -31,8 +31,8 @@ def make_sweep_controller(spec: RunSpec, model: pin.Model, believed: pin.Model) 
     through the controller's ``shaping`` option (``"diagonal"`` or ``"constant"``)."""
     from control.experiments.scenarios import make_controller
 
-    opts = {"zeta": spec.zeta, "gamma": spec.gamma, "gamma_friction": spec.gamma, "kappa": spec.kappa,
-            "record_subnets": False, "shaping": spec.gains}  # fmt: skip
+    opts: dict[str, Any] = {"zeta": spec.zeta, "gamma": spec.gamma, "gamma_friction": spec.gamma,
+                            "kappa": spec.kappa, "record_subnets": False, "shaping": spec.gains}  # fmt: skip
     return make_controller("adaptive", model, believed, spec.period_s, spec.perturb == 0.0,
                            spec.bandwidth_rad_s, spec.plant, **opts)  # fmt: skip
 

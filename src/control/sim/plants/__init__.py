@@ -12,7 +12,10 @@ in internal substeps.  Two engines:
   (thesis eq. 41), the Coulomb sign smoothed as ``tanh(q̇ / w)``, integrated stably (see the
   class docstring: a second-order step for the rigid body, friction linearly-implicit); or, with
   ``friction="stribeck"``, ``F = d q̇ + (F_c + (F_s − F_c) exp(−(q̇/v_s)²)) tanh(q̇ / w)``
-  (static peak and Stribeck dip, richer than the controllers' viscous + Coulomb model).
+  (static peak and Stribeck dip, richer than the controllers' viscous + Coulomb model); or, for
+  a robot whose parameter file has the optional friction keys (:mod:`youbot_model.params`), that
+  file's law per joint (``friction="params"``, the default then: per-joint F_s, v_s and an
+  asymmetry ``δ |tanh(q̇ / w)|``).
 * :class:`MuJoCoPlant` — MuJoCo on the *same* URDF: joint damping, constraint-based friction
   loss (stiction), active joint limits (the real end stops), contacts disabled.
 
@@ -43,7 +46,13 @@ from __future__ import annotations
 from typing import Any
 
 from control.sim.plants.base import MAX_DT, Plant
-from control.sim.plants.friction import FRICTION_LAWS, STRIBECK_STATIC_RATIO, STRIBECK_VELOCITY, FrictionLaw
+from control.sim.plants.friction import (
+    FRICTION_LAWS,
+    STRIBECK_STATIC_RATIO,
+    STRIBECK_VELOCITY,
+    FrictionLaw,
+    joint_law,
+)
 from control.sim.plants.mujoco import INTEGRATORS, MuJoCoPlant
 from control.sim.plants.pinocchio import PinocchioPlant
 from youbot_model.exceptions import OptionError, UnknownNameError
@@ -59,6 +68,7 @@ __all__ = [
     "MuJoCoPlant",
     "PinocchioPlant",
     "Plant",
+    "joint_law",
     "make_plant",
 ]
 

@@ -9,7 +9,13 @@ import pinocchio as pin
 
 from control.core import fastpath
 from control.sim.plants.base import MAX_DT, Plant, as_bounded_positive, default_configuration, robot_model
-from control.sim.plants.friction import FRICTION_LAWS, STRIBECK_STATIC_RATIO, STRIBECK_VELOCITY, FrictionLaw
+from control.sim.plants.friction import (
+    FRICTION_LAWS,
+    STRIBECK_STATIC_RATIO,
+    STRIBECK_VELOCITY,
+    FrictionLaw,
+    joint_law,
+)
 from youbot_model import dynamics
 from youbot_model.exceptions import NonFiniteError, OptionError, ShapeError, UnknownNameError
 from youbot_model.validation import as_vector
@@ -52,6 +58,14 @@ class PinocchioPlant(Plant):
     make the implicit matrix ``M + h ∂F/∂q̇`` indefinite on the wrist), the sign ``tanh``
     implicit as above.  The law and its implicit treatment are one definition,
     :class:`~control.sim.plants.friction.FrictionLaw`, which the compiled kernel implements.
+
+    ``friction="params"`` (the default for a robot whose parameter file has the optional
+    friction keys, :mod:`youbot_model.params`): per joint
+    ``F = d q̇ + (f + (f_s − f) exp(−(q̇/v_s)²)) tanh(q̇/w) + δ |tanh(q̇/w)|`` with the file's
+    f_s, v_s, δ (``friction_scale`` scales f_s and δ with d and f); the level explicit as for
+    the Stribeck law, the sign and the asymmetry implicit (with |δ| <= f the frozen law is
+    monotone).  The compiled kernel does not implement per-joint Stribeck terms or the asymmetry:
+    such a plant runs the Python integrator.
 
     Integration, substep ``h`` (``max_substep``, default 1 ms: one per 1 ms control period,
     three per 2.5 ms), the torque held over the period:
@@ -102,7 +116,7 @@ class PinocchioPlant(Plant):
         tool_frame: str | None = None,
         max_newton: int = 8,
         fast: bool = True,
-        friction: str = "coulomb",
+        friction: str | None = None,
         static_ratio: float = STRIBECK_STATIC_RATIO,
         stribeck_velocity: float = STRIBECK_VELOCITY,
     ):
@@ -122,10 +136,14 @@ class PinocchioPlant(Plant):
             fast: integrate in the compiled kernel (:mod:`control.core.fastpath`) when it is
                 available, ``q ∈ ℝⁿ`` and no external wrench is applied (the same arithmetic);
                 False: always the Python code.
-            friction: ``"coulomb"`` (viscous + smoothed Coulomb, thesis eq. 41) or
+            friction: ``"coulomb"`` (viscous + smoothed Coulomb, thesis eq. 41),
                 ``"stribeck"``: ``F = (F_c + (F_s − F_c) exp(−(q̇/v_s)²)) tanh(q̇/w) + d q̇`` with
                 ``F_c = f``, ``F_s = static_ratio·f``
-                (:data:`~control.sim.plants.friction.STRIBECK_STATIC_RATIO`).
+                (:data:`~control.sim.plants.friction.STRIBECK_STATIC_RATIO`), or ``"params"``:
+                the law of the robot's parameter file (``robot.friction_parameters`` of
+                ``youbot_model.load``: per-joint f_s, v_s, δ; the plain law for a joint, or a
+                model, without them).  Default None: ``"params"`` when the robot's file has a
+                Stribeck or asymmetry key, else ``"coulomb"``.
             static_ratio: F_s / F_c of the Stribeck law (≥ 1).
             stribeck_velocity: v_s [rad/s or m/s] of the Stribeck law.
 
@@ -144,8 +162,13 @@ class PinocchioPlant(Plant):
         if not isinstance(max_newton, int) or max_newton < 1:
             raise OptionError(f"max_newton: expected a positive integer, got {max_newton!r}")
         self._max_newton = max_newton
+        file_law = joint_law(model, getattr(robot_or_model, "friction_parameters", None))
+        if friction is None:
+            friction = "coulomb" if file_law is None else "params"
         if friction not in FRICTION_LAWS:
             raise UnknownNameError("friction", friction, FRICTION_LAWS)
+        #: the file's (F_s or NaN, v_s, δ) per velocity [N·m, rad/s, N·m], unscaled; None: plain
+        self._file_law = file_law if friction == "params" else None
         self._stribeck = friction == "stribeck"
         self._static_ratio = float(static_ratio)
         if not (math.isfinite(self._static_ratio) and self._static_ratio >= 1.0):
@@ -157,7 +180,8 @@ class PinocchioPlant(Plant):
         self._data = self._model.createData()
         self._arm0 = self._nominal.armature.copy()
         self._kernel = None
-        if fast and self._euclid and fastpath.available() and fastpath.unsupported_joint(model) is None:
+        if (fast and self._euclid and self._file_law is None and fastpath.available()
+                and fastpath.unsupported_joint(model) is None):  # fmt: skip
             self._kernel = fastpath.ext.PlantKernel(fastpath.model_spec(self._model), self._w, max_newton)
             if self._stribeck:
                 self._kernel.set_stribeck(self._static_ratio, self._vs)
@@ -197,8 +221,15 @@ class PinocchioPlant(Plant):
         model, truth = self._model, self._truth
         for j in range(1, truth.njoints):
             model.inertias[j] = truth.inertias[j]
-        self._law = FrictionLaw(truth.damping, truth.friction, self._w, self._friction_law,
-                                self._static_ratio, self._vs)  # fmt: skip
+        if self._file_law is None:
+            self._law = FrictionLaw(truth.damping, truth.friction, self._w, self._friction_law,
+                                    self._static_ratio, self._vs)  # fmt: skip
+        else:
+            f_s, v_s, delta = self._file_law
+            s = self._friction_scale
+            self._law = FrictionLaw(truth.damping, truth.friction, self._w, "params", stribeck_velocity=v_s,
+                                    static=np.where(np.isnan(f_s), truth.friction, s * np.nan_to_num(f_s)),
+                                    asymmetry=s * delta)  # fmt: skip
         model.armature = self._arm0
         if self._kernel is not None:
             pi = dynamics.parameter_vector(truth).reshape(-1, fastpath.INERTIA_SIZE)  # per body
@@ -335,14 +366,15 @@ class PinocchioPlant(Plant):
 
     @property
     def friction_law(self) -> str:
-        """``"coulomb"`` or ``"stribeck"`` (see the constructor)."""
+        """``"coulomb"``, ``"stribeck"`` or ``"params"`` (see the constructor)."""
         return self._friction_law
 
     def friction_torque(self, dq: object) -> np.ndarray:
         """The true friction torque F(q̇) [N·m or N] the plant applies at velocity ``dq``
         [rad/s or m/s]: ``d q̇ + f tanh(q̇/w)``, or with ``friction="stribeck"``
         ``d q̇ + (F_c + (F_s − F_c) exp(−(q̇/v_s)²)) tanh(q̇/w)`` (F_c = f, F_s = static_ratio·f;
-        the integrator evaluates the Stribeck level at each substep's start velocity):
+        the integrator evaluates the Stribeck level at each substep's start velocity), or with
+        ``friction="params"`` the file's per-joint law, ``+ δ |tanh(q̇/w)|``:
         :meth:`~control.sim.plants.friction.FrictionLaw.torque`."""
         return self._law.torque(as_vector(dq, self.nv, "dq", "rad/s or m/s"))
 
