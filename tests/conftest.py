@@ -45,21 +45,3 @@ def random_configurations(model, n: int, seed: int) -> np.ndarray:
     hi = np.clip(model.upperPositionLimit, -np.pi, np.pi)
     return rng.uniform(lo, hi, size=(n, model.nq))
 
-
-#: The two longest tests (each builds the C++ extension: under AddressSanitizer, and as a wheel
-#: beside another Pinocchio), minutes each.
-LONGEST = ("test_kernels_under_address_sanitizer",
-           "test_installs_as_a_wheel_beside_another_pinocchio_release")
-
-
-def pytest_collection_modifyitems(config, items):
-    """Put one longest test at the start of each half of the collection: pytest-xdist's
-    work-stealing scheduler hands the first half to one worker and the second half to the
-    other, so the two builds run side by side instead of one after the other (the order of the
-    other tests is kept)."""
-    slow = [it for it in items if getattr(it, "originalname", it.name) in LONGEST]
-    if len(slow) != 2:
-        return
-    rest = [it for it in items if it not in slow]
-    half = len(items) // 2
-    items[:] = [slow[0], *rest[: half - 1], slow[1], *rest[half - 1 :]]

@@ -27,8 +27,8 @@ def model():
 @pytest.fixture(scope="module")
 def mujoco_logs():
     """Two MuJoCo recordings (different excitations, different noise), 1 % of effort noise."""
-    train = record_excitation(duration=30.0, seed=0, reference_seed=0)
-    holdout = record_excitation(duration=30.0, seed=1, reference_seed=1)
+    train = record_excitation(duration=20.0, seed=0, reference_seed=0)
+    holdout = record_excitation(duration=20.0, seed=1, reference_seed=1)
     return train, holdout
 
 
@@ -230,7 +230,7 @@ def test_bad_recordings_are_refused(mujoco_logs):
     still["dq"][:, 2] = 0.0
     with pytest.raises(LogError, match="arm_joint_3 never moves"):
         idf.identify(still, friction="auto", gripper=None)
-    period = r"shorter than one excitation period: 30 s recorded, the period is 40 s"
+    period = r"shorter than one excitation period: 20 s recorded, the period is 40 s"
     with pytest.raises(LogError, match=period):
         idf.identify(train, excitation_period=40.0, gripper=None)
     with pytest.raises(LogError, match="sticks throughout"):
@@ -310,8 +310,8 @@ def test_cross_validation_folds_interleave(mujoco_logs):
 
 
 def test_excitation_period_counts_every_sample(mujoco_logs):
-    """N samples h apart hold N h seconds: a 30 s log at 1 kHz holds a 30 s period."""
+    """N samples h apart hold N h seconds: a 20 s log at 1 kHz holds a 20 s period."""
     train, _ = mujoco_logs
-    assert idf.identify(train, excitation_period=30.0, gripper=None).n == 5
+    assert idf.identify(train, excitation_period=20.0, gripper=None).n == 5
     with pytest.raises(OptionError, match="excitation_period"):
         idf.identify(train, excitation_period=True, gripper=None)
