@@ -18,11 +18,10 @@ the held-out run along ``frantic`` seed 1: a held-out trajectory the fit has nev
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, NamedTuple
-
-import numpy as np
+from typing import NamedTuple
 
 import youbot_model as ym
+from control.experiments.recordings import record_excitation, write_recording
 from control.experiments.scenarios import frantic_reference
 from youbot_model import identify as idf
 from youbot_model.exceptions import OptionError
@@ -79,9 +78,7 @@ def synthesize(out: Path, perturb: float = 0.5, noise: float = 0.01, seed: int =
     for name, ref_seed, offset in RUNS:
         log = idf.synthetic_log(true, frantic_reference(model, seed=ref_seed), duration, noise=noise,
                                 seed=seed + offset)  # fmt: skip
-        path = out / f"{name}.npz"
-        arrays: dict[str, Any] = {**log, **truth}
-        np.savez_compressed(path, **arrays)
+        path = write_recording({**log, **truth}, out / f"{name}.npz")
         logs.append(SyntheticLog(name, path, int(log["t"].size), ref_seed, seed + offset))
     return logs
 
@@ -106,8 +103,6 @@ def record(out: Path, plant: str = "mujoco", noise: float = 0.01, seed: int = 3,
         OptionError: an excitation of another joint count than the youBot's.
         LogError: an unreadable excitation file.
     """
-    from control.experiments.recordings import record_excitation, write_recording
-
     robot = ym.load("fixed")
     table = None
     if excitation is not None:

@@ -110,8 +110,8 @@ def record_excitation(
 
 
 def write_recording(recording: dict[str, np.ndarray], path: str | Path) -> Path:
-    """Write a recording as the documented CSV (``.csv``) or as ``.npz`` (which keeps
-    ``tau_noise_std``), atomically.
+    """Write a recording as the documented CSV (``.csv``) or as ``.npz`` (which keeps every array,
+    e.g. ``tau_noise_std``), atomically.
 
     Raises:
         OptionError: ``path`` is neither a ``.csv`` nor a ``.npz`` file name.

@@ -143,7 +143,7 @@ from youbot_model.identify.synthetic import (
     synthetic_log,
     truth_arrays,
 )
-from youbot_model.identify.wls import WLSFit, weighted_least_squares
+from youbot_model.identify.wls import WLSFit, masked_rms, weighted_least_squares
 
 __all__ = [
     "CONSISTENCY_LEVEL",
@@ -200,6 +200,7 @@ __all__ = [
     "load_recording",
     "log_cholesky",
     "make_lowpass",
+    "masked_rms",
     "perturbed_robot",
     "prepare",
     "pseudo_inertia",

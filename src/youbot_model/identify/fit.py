@@ -41,6 +41,7 @@ from youbot_model.identify.preprocessing import (
 from youbot_model.identify.recording import Recording, load_recording
 from youbot_model.identify.result import IdentificationResult
 from youbot_model.identify.selection import FitData, HeldOut, cross_validation, fit_candidate, select_model
+from youbot_model.identify.wls import masked_rms
 from youbot_model.params import ARM_LINK_NAMES
 
 __all__ = ["MIN_MOVING", "MIN_RANGE", "identify"]
@@ -171,13 +172,13 @@ def identify(
     r = bp.rank
     M = mask.reshape(-1, n)
     R = (y - A @ wls.theta).reshape(-1, n)
-    res_rms = np.sqrt(np.sum(np.where(M, R * R, 0.0), axis=0) / np.maximum(M.sum(axis=0), 1))
+    res_rms = masked_rms(R, M)
     T = fm.nonnegative_map(n)
     red = reduce_problem(A, y, wls, bp)
     pi_phys, phi_phys, status = physical_fit(model, red, wls.theta[r:], eps, known, T=T)
     x_phys = np.concatenate([bp.regroup @ pi_phys, phi_phys])
     R = (y - A @ x_phys).reshape(-1, n)
-    phys_rms = np.sqrt(np.sum(np.where(M, R * R, 0.0), axis=0) / np.maximum(M.sum(axis=0), 1))
+    phys_rms = masked_rms(R, M)
     consistency = consistency_test(model, bp, red, wls, pi_phys, phi_phys, eps, known, T,
                                    fm.coefficient_names)  # fmt: skip
     static = static_band(fm, phi_phys, pi_phys, s, band, model, settings.coulomb_width, chosen.v_s)

@@ -24,6 +24,7 @@ from youbot_model.identify.friction import (
 )
 from youbot_model.identify.preprocessing import FilterSettings, make_lowpass, prepare, regressors
 from youbot_model.identify.recording import Recording, load_recording
+from youbot_model.identify.wls import masked_rms
 
 if TYPE_CHECKING:
     from youbot_model.identify.selection import Candidate
@@ -265,14 +266,12 @@ class IdentificationResult:
         band = stick_band(s.dq_measured, s.dq, s.period, self.settings.cutoff,
                           None if self.stick is None else self.stick.velocity)  # fmt: skip
         moving = ~band.excluded
-        count = moving.sum(axis=0)
-        err = s.tau_raw - tau
+        none = moving.sum(axis=0) == 0  # a joint stuck throughout: no RMS (NaN)
+        err, err_f = s.tau_raw - tau, s.tau - tau_f
         rms_all = np.sqrt(np.mean(err**2, axis=0))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            rms_moving = np.sqrt(np.sum(np.where(moving, err * err, 0.0), axis=0) / count)
-            err_f = s.tau - tau_f
-            rms_f = (np.sqrt(np.sum(np.where(moving, err_f * err_f, 0.0), axis=0) / count) if fm.stick
-                     else np.sqrt(np.mean(err_f**2, axis=0)))  # fmt: skip
+        rms_moving = np.where(none, np.nan, masked_rms(err, moving))
+        rms_f = (np.where(none, np.nan, masked_rms(err_f, moving)) if fm.stick
+                 else np.sqrt(np.mean(err_f**2, axis=0)))  # fmt: skip
         rms = rms_moving if fm.stick else rms_all
         inside = self._in_static_band(s.tau - rigid - phi[:n] * s.dq, band, rec.noise_std)
         return Evaluation(s.t, s.tau_raw, tau, rms, rms_f, rec.noise_std, which, moving, rms_moving,

@@ -36,7 +36,7 @@ from youbot_model.identify.friction import (
     StickBand,
     friction_columns,
 )
-from youbot_model.identify.wls import WLSFit, weighted_least_squares
+from youbot_model.identify.wls import WLSFit, masked_rms, weighted_least_squares
 
 __all__ = ["CV_BLOCK", "SELECTION_TOLERANCE", "Candidate", "FitData", "HeldOut", "cross_validation",
            "fit_candidate", "select_model"]
@@ -274,9 +274,7 @@ def _holdout_rms(c: Candidate, rank: int, w: float, held: HeldOut) -> tuple[np.n
     pred = (held.Yb @ c.wls.theta[:rank]).reshape(-1, n)
     pred += (friction_columns(c.model, held.dq, w, c.v_s) @ c.friction(rank)).reshape(-1, n)
     err = held.tau - pred
-    keep = held.moving
-    rms = np.sqrt(np.sum(np.where(keep, err * err, 0.0), axis=0) / np.maximum(keep.sum(axis=0), 1))
-    return rms, np.sqrt(np.mean(err**2, axis=0))
+    return masked_rms(err, held.moving), np.sqrt(np.mean(err**2, axis=0))
 
 
 def select_model(cands: list[Candidate], rank: int, w: float, held: HeldOut | None,

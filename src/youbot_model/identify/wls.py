@@ -25,7 +25,13 @@ import numpy as np
 
 from youbot_model.exceptions import LogError
 
-__all__ = ["WLSFit", "weighted_least_squares"]
+__all__ = ["WLSFit", "masked_rms", "weighted_least_squares"]
+
+
+def masked_rms(R: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Per-joint RMS (n,) of residuals ``R`` (N, n) over the samples of ``mask`` (N, n) [units of
+    ``R``]; 0 for a joint without a sample."""
+    return np.sqrt(np.sum(np.where(mask, R * R, 0.0), axis=0) / np.maximum(mask.sum(axis=0), 1))
 
 
 def _per_joint(r: np.ndarray, n: int, dof: float, mask: np.ndarray) -> np.ndarray:
