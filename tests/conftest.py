@@ -45,3 +45,16 @@ def random_configurations(model, n: int, seed: int) -> np.ndarray:
     hi = np.clip(model.upperPositionLimit, -np.pi, np.pi)
     return rng.uniform(lo, hi, size=(n, model.nq))
 
+
+def random_state(model, seed: int, speed: float, error: float):
+    """A controller input ``(q, q̇, q_d, q̇_d, q̈_d)`` of ``numpy.random.default_rng(seed)``: q
+    uniform inside the joint limits (infinite ones clipped to ±π), the velocities and desired
+    acceleration normal with std ``speed`` [rad/s, rad/s²], q_d within a normal ``error`` [rad]."""
+    rng = np.random.default_rng(seed)
+    lo = np.clip(model.lowerPositionLimit, -np.pi, np.pi)
+    hi = np.clip(model.upperPositionLimit, -np.pi, np.pi)
+    q = rng.uniform(lo, hi)
+    dq, dq_d, ddq_d = rng.normal(0, speed, (3, model.nv))
+    q_d = q + rng.normal(0, error, model.nv)
+    return q, dq, q_d, dq_d, ddq_d
+

@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
+from conftest import random_state
 from control.core import fastpath
 from control.core.adaptive import AdaptiveController
 from control.core.baselines import ComputedTorque, GravityCompensation, PDGravity
@@ -46,13 +47,7 @@ def _on(path, ctrl):
 
 
 def _state(model, seed):
-    rng = np.random.default_rng(seed)
-    lo = np.clip(model.lowerPositionLimit, -np.pi, np.pi)
-    hi = np.clip(model.upperPositionLimit, -np.pi, np.pi)
-    q = rng.uniform(lo, hi)
-    dq, dq_d, ddq_d = rng.normal(0, 0.3, (3, model.nv))
-    q_d = q + rng.normal(0, 1e-3, model.nv)
-    return q, dq, q_d, dq_d, ddq_d
+    return random_state(model, seed, speed=0.3, error=1e-3)
 
 
 @pytest.mark.parametrize("structure, record", [("shared", True), ("shared", False), ("subnets", True)])

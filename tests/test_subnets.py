@@ -26,6 +26,7 @@ import pinocchio as pin
 import pytest
 
 import youbot_model as ym
+from conftest import random_state
 from control.core import fastpath
 from control.core.adaptive import AdaptiveController
 from control.sim.plants import PinocchioPlant
@@ -89,13 +90,7 @@ def regressor_blocks(model, q, dq, dq_r, ddq_r):
 
 
 def _state(model, seed):
-    rng = np.random.default_rng(seed)
-    lo = np.clip(model.lowerPositionLimit, -np.pi, np.pi)
-    hi = np.clip(model.upperPositionLimit, -np.pi, np.pi)
-    q = rng.uniform(lo, hi)
-    dq, dq_d, ddq_d = rng.normal(0, 0.5, (3, model.nv))
-    q_d = q + rng.normal(0, 2e-2, model.nv)
-    return q, dq, q_d, dq_d, ddq_d
+    return random_state(model, seed, speed=0.5, error=2e-2)
 
 
 @pytest.mark.parametrize("base", ["fixed", "yaw"])
