@@ -1,7 +1,8 @@
 """The options of :class:`~control.core.adaptive.AdaptiveController` (re-exported there).
 
-:data:`STRUCTURES` (the weight structures), :data:`SUBNETS` and :class:`AdaptiveOptions`, every
-field documented with its unit; the law itself is in :mod:`control.core.adaptive`.
+:data:`STRUCTURES` (the weight structures), :data:`SUBNETS`, :class:`GainOptions` (what the
+thesis' FLN controller shares) and :class:`AdaptiveOptions`, every field documented with its
+unit; the law itself is in :mod:`control.core.adaptive`.
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-__all__ = ["FRICTION_INITS", "STRUCTURES", "SUBNETS", "AdaptiveOptions"]
+__all__ = ["FRICTION_INITS", "STRUCTURES", "SUBNETS", "AdaptiveOptions", "GainOptions"]
 
 #: Weight structures of the controller (``structure=``): one parameter vector, or one per subnet.
 STRUCTURES = ("shared", "subnets")
@@ -20,8 +21,10 @@ FRICTION_INITS = ("zero", "nominal", "identified")
 
 
 @dataclass(frozen=True)
-class AdaptiveOptions:
-    """Options of :class:`~control.core.adaptive.AdaptiveController` (all SI).
+class GainOptions:
+    """The options :class:`AdaptiveOptions` and the thesis' FLN controller's
+    :class:`~control.core.thesis_fln.FLNOptions` share: the gain design, the adaptation and the
+    friction weights (all SI).
 
     Attributes:
         period: nominal control period T [s] for the gain design (the call's dt is used to
@@ -34,7 +37,6 @@ class AdaptiveOptions:
             (:mod:`control.core.arm_gains`: on a joint whose friction dominates its inertia the
             inertia-shaped feedback alone leaves a slow pole at kλM/D).
         zeta: damping ratio (≥ 1).
-        structure: ``"shared"`` or ``"subnets"`` (see the module docstring).
         gamma: adaptation gain of the inertial parameters [1/(N·m·rad)·(unit of s)² ...]:
             Γ = gamma·diag(s²).
         gamma_friction: adaptation gain of the friction weights, Γ_F = gamma_friction·diag(s_F²).
@@ -57,6 +59,31 @@ class AdaptiveOptions:
         adaptation_time: τ_a [s]: no weight may adapt faster than this (Γ capped per parameter
             by the inertia it acts on, :func:`control.core.gains.adaptation_gains`); None: ten
             control periods.
+    """
+
+    period: float = 1e-3
+    bandwidth: float | None = None
+    damping_shaping: float = 0.25
+    zeta: float = 1.0
+    gamma: float = 200.0
+    gamma_friction: float = 200.0
+    kappa: float = 1e-8
+    coulomb_width: float = 0.005
+    projection: float | None = 2.0
+    adapt: bool = True
+    friction_init: Literal["zero", "nominal", "identified"] = "zero"
+    record_subnets: bool = True
+    friction_scale: tuple[float, float] = (1.0, 1.0)
+    adaptation_time: float | None = None
+
+
+@dataclass(frozen=True)
+class AdaptiveOptions(GainOptions):
+    """Options of :class:`~control.core.adaptive.AdaptiveController` (all SI): those of
+    :class:`GainOptions`, and
+
+    Attributes:
+        structure: ``"shared"`` or ``"subnets"`` (see the module docstring).
         shaping: ``"inertia"``: K_v = k M̂(q) (the default); ``"diagonal"``: K_v = k diag(M̂(q)),
             joint by joint — the usual tuning, for comparison (it loses stability at several
             times lower bandwidths on the youBot's coupled wrist, :mod:`control.core.gains`);
@@ -93,21 +120,7 @@ class AdaptiveOptions:
         nn_v_bound: bound of ‖V̂‖_F (None: no projection of V̂).
     """
 
-    period: float = 1e-3
-    bandwidth: float | None = None
-    damping_shaping: float = 0.25
-    zeta: float = 1.0
     structure: Literal["shared", "subnets"] = "shared"
-    gamma: float = 200.0
-    gamma_friction: float = 200.0
-    kappa: float = 1e-8
-    coulomb_width: float = 0.005
-    projection: float | None = 2.0
-    adapt: bool = True
-    friction_init: Literal["zero", "nominal", "identified"] = "zero"
-    record_subnets: bool = True
-    friction_scale: tuple[float, float] = (1.0, 1.0)
-    adaptation_time: float | None = None
     shaping: Literal["inertia", "diagonal", "constant"] = "inertia"
     fast: bool = True
     nn_hidden: int = 0

@@ -43,6 +43,7 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 
+from control.core.adaptive_options import GainOptions
 from control.core.arm_gains import default_bandwidth
 from control.core.controller import StepInfo, TorqueController
 from control.core.gains import GainDesign, design_gains, parameter_scales
@@ -60,45 +61,17 @@ _isfinite = math.isfinite
 
 
 @dataclass(frozen=True)
-class FLNOptions:
-    """Options of :class:`ThesisFLNController` (SI; the shared ones as in
-    :class:`~control.core.adaptive_options.AdaptiveOptions`).
+class FLNOptions(GainOptions):
+    """Options of :class:`ThesisFLNController` (SI): those of
+    :class:`~control.core.adaptive_options.GainOptions` (here ``gamma`` is the γ of the inertia,
+    Coriolis and gravity weights, F = γ s², capped; ``adapt`` integrates eq. (57)), and
 
     Attributes:
-        period: nominal control period T [s] for the gain design.
-        bandwidth: ω [rad/s]; None: :func:`~control.core.arm_gains.default_bandwidth` of the period.
-        damping_shaping: c ∈ [0, 1) of K_v = k M̂(q) + c·diag(D̂).
-        zeta: damping ratio (≥ 1).
-        gamma: γ of the inertia, Coriolis and gravity weights (F = γ s², capped).
-        gamma_friction: γ_F of the friction weights.
-        kappa: e-modification κ (thesis App. B: 1e-8).
-        coulomb_width: w_c [rad/s] of the smoothed Coulomb sign tanh(u / w_c).
-        projection: half-width of the weight box in weight sizes (None: no box).
-        adapt: integrate eq. (57) (False: frozen weights).
-        friction_init: ``"zero"``, ``"nominal"`` (the model's damping and Coulomb coefficients) or
-            ``"identified"`` (the believed model's, ``init``'s).
         friction_velocity: ``"desired"`` (u = q̇_d, default) or ``"measured"`` (u = q̇).
-        friction_scale: least sizes of a viscous [N·m·s/rad] and a Coulomb [N·m] weight.
-        adaptation_time: τ_a [s] of the gain cap (None: ten periods).
-        record_subnets: keep the per-subnet torques in ``info.subnets``.
         cache_dir: folder of the expansion cache (None: :func:`~.cache.cache_directory`).
     """
 
-    period: float = 1e-3
-    bandwidth: float | None = None
-    damping_shaping: float = 0.25
-    zeta: float = 1.0
-    gamma: float = 200.0
-    gamma_friction: float = 200.0
-    kappa: float = 1e-8
-    coulomb_width: float = 0.005
-    projection: float | None = 2.0
-    adapt: bool = True
-    friction_init: Literal["zero", "nominal", "identified"] = "zero"
     friction_velocity: Literal["desired", "measured"] = "desired"
-    friction_scale: tuple[float, float] = (1.0, 1.0)
-    adaptation_time: float | None = None
-    record_subnets: bool = True
     cache_dir: str | Path | None = None
 
 
